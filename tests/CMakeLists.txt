@@ -1,0 +1,32 @@
+# SPDX-License-Identifier: MIT
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Path defaults for tests that read data. ETH/UCY stays outside the repository.
+set(COCONAV_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+set(COCONAV_ETH_UCY_DEFAULT_DIR "${PROJECT_SOURCE_DIR}/../shared/data/eth_ucy")
+
+function(coconav_add_test_exe name)
+  add_executable(${name} ${ARGN})
+  coconav_configure_own_target(${name})
+  target_compile_definitions(${name} PRIVATE
+    COCONAV_TEST_DATA_DIR="${COCONAV_TEST_DATA_DIR}"
+    COCONAV_ETH_UCY_DEFAULT_DIR="${COCONAV_ETH_UCY_DEFAULT_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
+endfunction()
+
+# Every test that needs only Eigen: one executable.
+file(GLOB COCONAV_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp)
+coconav_add_test_exe(coconav_core_tests ${COCONAV_CORE_TEST_SOURCES})
+target_link_libraries(coconav_core_tests PRIVATE CoCoNav::core GTest::gtest_main)
+
+# Every test that links Ceres (MPC, composition, evaluation): one executable, because Debian's
+# static Ceres makes each linked executable expensive to build.
+if(COCONAV_WITH_CERES)
+  file(GLOB COCONAV_MPC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpc/*_test.cpp)
+  if(COCONAV_MPC_TEST_SOURCES)
+    coconav_add_test_exe(coconav_mpc_tests ${COCONAV_MPC_TEST_SOURCES})
+    target_link_libraries(coconav_mpc_tests PRIVATE CoCoNav::coconav GTest::gtest_main)
+  endif()
+endif()
