@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Packaging test: installs CoCoNav into a temporary prefix and builds the downstream project
+# tests/consumer against it with find_package (C++17 and C++20, with and without Ceres), then
+# builds tests/consumer_subdir, which vendors the source tree with add_subdirectory.
+# Usage: scripts/ci_install_test.sh     (work dir: a fresh temporary directory, removed at exit;
+#        COCONAV_INSTALL_TEST_DIR=<dir> keeps it)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo="$(pwd)"
+jobs="${COCONAV_JOBS:-$(nproc)}"
+if [ -n "${COCONAV_INSTALL_TEST_DIR:-}" ]; then
+  work="$COCONAV_INSTALL_TEST_DIR"
+  rm -rf "$work"
+  mkdir -p "$work"
+else
+  work="$(mktemp -d /tmp/coconav-install-test.XXXXXX)"
+  trap 'rm -rf "$work"' EXIT
+fi
+
+# install_variant <name> <extra cmake args...>: configures the library alone and installs it.
+install_variant() {
+  local name="$1"
+  shift
+  echo "== install ($name) into $work/prefix-$name"
+  cmake -S "$repo" -B "$work/build-$name" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_INSTALL_PREFIX="$work/prefix-$name" -DCOCONAV_BUILD_TESTS=OFF \
+    -DCOCONAV_BUILD_EXAMPLES=OFF -DCOCONAV_BUILD_BENCHMARKS=OFF "$@" >"$work/$name.configure.log" ||
+    { cat "$work/$name.configure.log"; return 1; }
+  cmake --install "$work/build-$name" >"$work/$name.install.log" ||
+    { cat "$work/$name.install.log"; return 1; }
+  local prefix="$work/prefix-$name"
+  # Every public header is installed, and the package files are where find_package looks.
+  local n_src n_inst
+  n_src="$(cd include && find coconav -name '*.hpp' | sort | tee "$work/src-headers.txt" | wc -l)"
+  n_inst="$(cd "$prefix/include" && find coconav -name '*.hpp' | sort | tee "$work/inst-headers.txt" | wc -l)"
+  if ! diff -u "$work/src-headers.txt" "$work/inst-headers.txt"; then
+    echo "installed headers differ from include/" >&2
+    return 1
+  fi
+  for f in CoCoNavConfig.cmake CoCoNavConfigVersion.cmake CoCoNavTargets.cmake; do
+    ls "$prefix"/lib*/cmake/CoCoNav/"$f" >/dev/null ||
+      { echo "missing $f under $prefix/lib*/cmake/CoCoNav" >&2; return 1; }
+  done
+  echo "   $n_inst headers (of $n_src) and the CMake package files installed"
+}
+
+# consume <prefix-name> <std> <with_mpc>: builds and runs tests/consumer against a prefix.
+consume() {
+  local name="$1" std="$2" mpc="$3" dir="$work/consumer-$1-cxx$2"
+  echo "== find_package consumer: prefix $name, C++$std, CoCoNav::mpc $mpc"
+  cmake -S tests/consumer -B "$dir" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_PREFIX_PATH="$work/prefix-$name" -DCMAKE_CXX_STANDARD="$std" \
+    -DCONSUMER_WITH_MPC="$mpc" >"$dir.configure.log" || { cat "$dir.configure.log"; return 1; }
+  grep -- "-- CoCoNav " "$dir.configure.log" | sed 's/^/   /'
+  cmake --build "$dir" -j "$jobs" >"$dir.build.log" || { cat "$dir.build.log"; return 1; }
+  "$dir/coconav_consumer" | sed 's/^/   /'
+}
+
+install_variant full
+consume full 17 ON
+consume full 20 ON
+install_variant core -DCOCONAV_WITH_CERES=OFF
+# The core-only package must not ask for Ceres and must not provide CoCoNav::mpc.
+if grep -q "CoCoNav::mpc" "$work"/prefix-core/lib*/cmake/CoCoNav/CoCoNavTargets.cmake; then
+  echo "the package built with COCONAV_WITH_CERES=OFF exports CoCoNav::mpc" >&2
+  exit 1
+fi
+consume core 17 OFF
+
+for std in 17 20; do
+  dir="$work/subdir-cxx$std"
+  echo "== add_subdirectory consumer: C++$std"
+  cmake -S tests/consumer_subdir -B "$dir" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_STANDARD="$std" -DCOCONAV_SOURCE_DIR="$repo" >"$dir.configure.log" ||
+    { cat "$dir.configure.log"; exit 1; }
+  cmake --build "$dir" -j "$jobs" >"$dir.build.log" || { cat "$dir.build.log"; exit 1; }
+  "$dir/coconav_subdir_consumer" | sed 's/^/   /'
+done
+echo "install test: OK"
