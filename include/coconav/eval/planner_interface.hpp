@@ -117,9 +117,9 @@ struct LedgerSummary {
   std::int64_t pathwise_failures = 0;
 };
 
-/// A method under evaluation. Instances are used by one thread at a time; the runner creates one
-/// instance per worker thread and calls `reset()` before every episode, so results never depend
-/// on what ran before.
+/// A method under evaluation. The runner builds a fresh instance for every episode (so that
+/// results never depend on what ran before, on the thread or on the shard) and still calls
+/// `reset()` once before the first `plan()`; instances are used by one thread at a time.
 class Planner {
  public:
   virtual ~Planner() = default;

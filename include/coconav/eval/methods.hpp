@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file
+/// The registry of evaluated methods: `make_planner(name, options)` builds a fresh planner.
+///
+/// To add a method: include its header below and add one line to `method_registry()`. Names
+/// used by the paper's tables: coconav, mppi, acp-mpc, st-planner, soft-only, quasi-hard,
+/// pcontrol-mpc, aci-mpc. "straight" (GoalSeekingPlanner) is a sanity reference only.
+
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "coconav/eval/goal_seeking.hpp"
+#include "coconav/eval/planner_interface.hpp"
+
+namespace coconav::eval {
+
+/// Settings shared by every method so that all of them plan with the same step, horizon,
+/// predictor history, robot and limits as the simulator. Add fields freely (with defaults).
+struct MethodOptions {
+  double dt_s = 0.2;         ///< planning step, seconds (= EpisodeOptions::planning_dt_s)
+  int horizon = 12;          ///< planning/forecast horizon H, steps
+  int history_length = 8;    ///< predictor history, steps
+  int max_pedestrians = 64;  ///< capacity of forecasts/tracks
+  double robot_radius_m = 0.35;
+  double pedestrian_radius_m = 0.25;
+  double desired_speed_mps = 0.6;  ///< cruise speed of the reference, m/s
+  double goal_tolerance_m = 0.3;
+  RobotLimits limits;
+};
+
+/// One registry entry. `reference` marks sanity references that `all` leaves out.
+struct MethodEntry {
+  std::string name;
+  std::function<std::unique_ptr<Planner>(const MethodOptions&)> make;
+  bool reference = false;
+};
+
+/// All registered methods, in table order.
+inline const std::vector<MethodEntry>& method_registry() {
+  static const std::vector<MethodEntry> registry = [] {
+    std::vector<MethodEntry> r;
+    r.push_back({"straight",
+                 [](const MethodOptions& o) -> std::unique_ptr<Planner> {
+                   GoalSeekingConfig c;
+                   c.desired_speed_mps = o.desired_speed_mps;
+                   return std::make_unique<GoalSeekingPlanner>(c);
+                 },
+                 true});
+    // Methods are added here, one line each, e.g.
+    // r.push_back({"mppi", [](const MethodOptions& o) { return make_mppi_planner(o); }, false});
+    return r;
+  }();
+  return registry;
+}
+
+/// Names of the registered methods; `include_references` adds "straight".
+inline std::vector<std::string> method_names(bool include_references = false) {
+  std::vector<std::string> names;
+  for (const MethodEntry& e : method_registry())
+    if (include_references || !e.reference) names.push_back(e.name);
+  return names;
+}
+
+inline bool is_method(const std::string& name) {
+  for (const MethodEntry& e : method_registry())
+    if (e.name == name) return true;
+  return false;
+}
+
+/// Position of `name` in the registry (table order), or the registry size when unknown.
+inline std::size_t method_rank(const std::string& name) {
+  const auto& reg = method_registry();
+  for (std::size_t i = 0; i < reg.size(); ++i)
+    if (reg[i].name == name) return i;
+  return reg.size();
+}
+
+/// A fresh planner for `name`. @throws std::invalid_argument for an unknown name.
+inline std::unique_ptr<Planner> make_planner(const std::string& name,
+                                             const MethodOptions& options) {
+  for (const MethodEntry& e : method_registry())
+    if (e.name == name) return e.make(options);
+  throw std::invalid_argument("unknown method '" + name + "'");
+}
+
+}  // namespace coconav::eval

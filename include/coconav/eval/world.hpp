@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file
+/// What the episode runner needs from a pedestrian world: the simulated crowd (scenarios.hpp)
+/// and the recorded-crowd replay (replay.hpp) both implement it.
+
+#include <string>
+#include <vector>
+
+#include "coconav/core/types.hpp"
+#include "coconav/eval/crowd_sim.hpp"
+
+namespace coconav::eval {
+
+/// A pedestrian world advanced in simulation sub-steps. Positions are ground truth (the runner
+/// derives observations and metrics from them).
+class World {
+ public:
+  virtual ~World() = default;
+  /// Seconds since the episode start.
+  virtual double time_s() const = 0;
+  /// Advances by one sub-step of dt_s; `robot` is the robot's state at the start of the
+  /// sub-step (worlds that are robot-blind ignore it).
+  virtual void advance(double dt_s, const ExternalAgent& robot) = 0;
+  /// Appends the pedestrians present now (id, position, radius) to `out` (cleared first).
+  virtual void pedestrians(std::vector<PedestrianObservation>& out) const = 0;
+  virtual const StaticObstacles& obstacles() const = 0;
+  virtual Vec2 robot_start() const = 0;
+  virtual double robot_start_heading() const = 0;  ///< radians
+  virtual Vec2 robot_goal() const = 0;
+};
+
+}  // namespace coconav::eval
