@@ -30,3 +30,6 @@ if(COCONAV_WITH_CERES)
     target_link_libraries(coconav_mpc_tests PRIVATE CoCoNav::coconav GTest::gtest_main)
   endif()
 endif()
+
+# Header self-containment: one generated translation unit per public header.
+add_subdirectory(headers)
