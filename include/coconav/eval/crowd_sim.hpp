@@ -75,21 +75,26 @@ struct SocialForceConfig {
   double min_distance_m = 1e-3;     ///< distances are floored here to keep forces finite
 
   void validate() const {
-    detail::require(relaxation_time_s > 0.0, "SocialForceConfig::relaxation_time_s",
-                    "must be positive");
-    detail::require(ped_v0_m2ps2 >= 0.0, "SocialForceConfig::ped_v0_m2ps2", "must be non-negative");
-    detail::require(ped_sigma_m > 0.0, "SocialForceConfig::ped_sigma_m", "must be positive");
-    detail::require(step_time_s >= 0.0, "SocialForceConfig::step_time_s", "must be non-negative");
-    detail::require(obstacle_u0_m2ps2 >= 0.0, "SocialForceConfig::obstacle_u0_m2ps2",
-                    "must be non-negative");
-    detail::require(obstacle_r_m > 0.0, "SocialForceConfig::obstacle_r_m", "must be positive");
-    detail::require(fov_deg > 0.0 && fov_deg <= 360.0, "SocialForceConfig::fov_deg",
-                    "must be in (0, 360]");
-    detail::require(out_of_view_factor >= 0.0 && out_of_view_factor <= 1.0,
-                    "SocialForceConfig::out_of_view_factor", "must be in [0, 1]");
-    detail::require(max_speed_factor >= 1.0, "SocialForceConfig::max_speed_factor",
-                    "must be at least 1");
-    detail::require(min_distance_m > 0.0, "SocialForceConfig::min_distance_m", "must be positive");
+    coconav::detail::require(relaxation_time_s > 0.0, "SocialForceConfig::relaxation_time_s",
+                             "must be positive");
+    coconav::detail::require(ped_v0_m2ps2 >= 0.0, "SocialForceConfig::ped_v0_m2ps2",
+                             "must be non-negative");
+    coconav::detail::require(ped_sigma_m > 0.0, "SocialForceConfig::ped_sigma_m",
+                             "must be positive");
+    coconav::detail::require(step_time_s >= 0.0, "SocialForceConfig::step_time_s",
+                             "must be non-negative");
+    coconav::detail::require(obstacle_u0_m2ps2 >= 0.0, "SocialForceConfig::obstacle_u0_m2ps2",
+                             "must be non-negative");
+    coconav::detail::require(obstacle_r_m > 0.0, "SocialForceConfig::obstacle_r_m",
+                             "must be positive");
+    coconav::detail::require(fov_deg > 0.0 && fov_deg <= 360.0, "SocialForceConfig::fov_deg",
+                             "must be in (0, 360]");
+    coconav::detail::require(out_of_view_factor >= 0.0 && out_of_view_factor <= 1.0,
+                             "SocialForceConfig::out_of_view_factor", "must be in [0, 1]");
+    coconav::detail::require(max_speed_factor >= 1.0, "SocialForceConfig::max_speed_factor",
+                             "must be at least 1");
+    coconav::detail::require(min_distance_m > 0.0, "SocialForceConfig::min_distance_m",
+                             "must be positive");
   }
 };
 

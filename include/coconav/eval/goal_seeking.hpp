@@ -21,10 +21,12 @@ struct GoalSeekingConfig {
   double slow_radius_m = 1.0;      ///< speed ramps down linearly inside this distance, metres
 
   void validate() const {
-    detail::require(desired_speed_mps > 0.0, "GoalSeekingConfig::desired_speed_mps",
-                    "must be positive");
-    detail::require(heading_gain > 0.0, "GoalSeekingConfig::heading_gain", "must be positive");
-    detail::require(slow_radius_m > 0.0, "GoalSeekingConfig::slow_radius_m", "must be positive");
+    coconav::detail::require(desired_speed_mps > 0.0, "GoalSeekingConfig::desired_speed_mps",
+                             "must be positive");
+    coconav::detail::require(heading_gain > 0.0, "GoalSeekingConfig::heading_gain",
+                             "must be positive");
+    coconav::detail::require(slow_radius_m > 0.0, "GoalSeekingConfig::slow_radius_m",
+                             "must be positive");
   }
 };
 

@@ -47,15 +47,20 @@ struct EpisodeOptions {
   ProxemicBands proxemics;
 
   void validate() const {
-    detail::require(planning_dt_s > 0.0, "EpisodeOptions::planning_dt_s", "must be positive");
-    detail::require(substeps >= 1, "EpisodeOptions::substeps", "must be at least 1");
-    detail::require(time_limit_s > 0.0, "EpisodeOptions::time_limit_s", "must be positive");
-    detail::require(goal_tolerance_m > 0.0, "EpisodeOptions::goal_tolerance_m", "must be positive");
-    detail::require(horizon >= 1, "EpisodeOptions::horizon", "must be at least 1");
-    detail::require(robot_radius_m > 0.0, "EpisodeOptions::robot_radius_m", "must be positive");
-    detail::require(sensing_range_m > 0.0, "EpisodeOptions::sensing_range_m", "must be positive");
-    detail::require(observation_noise_m >= 0.0, "EpisodeOptions::observation_noise_m",
-                    "must be non-negative");
+    coconav::detail::require(planning_dt_s > 0.0, "EpisodeOptions::planning_dt_s",
+                             "must be positive");
+    coconav::detail::require(substeps >= 1, "EpisodeOptions::substeps", "must be at least 1");
+    coconav::detail::require(time_limit_s > 0.0, "EpisodeOptions::time_limit_s",
+                             "must be positive");
+    coconav::detail::require(goal_tolerance_m > 0.0, "EpisodeOptions::goal_tolerance_m",
+                             "must be positive");
+    coconav::detail::require(horizon >= 1, "EpisodeOptions::horizon", "must be at least 1");
+    coconav::detail::require(robot_radius_m > 0.0, "EpisodeOptions::robot_radius_m",
+                             "must be positive");
+    coconav::detail::require(sensing_range_m > 0.0, "EpisodeOptions::sensing_range_m",
+                             "must be positive");
+    coconav::detail::require(observation_noise_m >= 0.0, "EpisodeOptions::observation_noise_m",
+                             "must be non-negative");
   }
 
   UnicycleConfig unicycle() const {

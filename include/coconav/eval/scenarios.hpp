@@ -65,14 +65,14 @@ struct ShiftConfig {
   double goal_switch_rate_hz = 0.25;  ///< goal switches per pedestrian per second
 
   void validate() const {
-    detail::require(time_s >= 0.0, "ShiftConfig::time_s", "must be non-negative");
-    detail::require(speed_factor > 0.0, "ShiftConfig::speed_factor", "must be positive");
-    detail::require(heading_noise_rad >= 0.0, "ShiftConfig::heading_noise_rad",
-                    "must be non-negative");
-    detail::require(heading_noise_tau_s > 0.0, "ShiftConfig::heading_noise_tau_s",
-                    "must be positive");
-    detail::require(goal_switch_rate_hz >= 0.0, "ShiftConfig::goal_switch_rate_hz",
-                    "must be non-negative");
+    coconav::detail::require(time_s >= 0.0, "ShiftConfig::time_s", "must be non-negative");
+    coconav::detail::require(speed_factor > 0.0, "ShiftConfig::speed_factor", "must be positive");
+    coconav::detail::require(heading_noise_rad >= 0.0, "ShiftConfig::heading_noise_rad",
+                             "must be non-negative");
+    coconav::detail::require(heading_noise_tau_s > 0.0, "ShiftConfig::heading_noise_tau_s",
+                             "must be positive");
+    coconav::detail::require(goal_switch_rate_hz >= 0.0, "ShiftConfig::goal_switch_rate_hz",
+                             "must be non-negative");
   }
 };
 
@@ -110,29 +110,37 @@ struct ScenarioConfig {
   ShiftConfig shift;
 
   void validate() const {
-    detail::require(num_pedestrians >= 0, "ScenarioConfig::num_pedestrians",
-                    "must be non-negative");
-    detail::require(area_size_m > 2.0 * lane_margin_m, "ScenarioConfig::area_size_m",
-                    "must exceed twice lane_margin_m");
-    detail::require(start_y_m < goal_y_m, "ScenarioConfig::start_y_m", "must be below goal_y_m");
-    detail::require(endpoint_x_min_m <= endpoint_x_max_m, "ScenarioConfig::endpoint_x_min_m",
-                    "must not exceed endpoint_x_max_m");
-    detail::require(num_obstacles >= 0, "ScenarioConfig::num_obstacles", "must be non-negative");
-    detail::require(obstacle_radius_min_m > 0.0 && obstacle_radius_min_m <= obstacle_radius_max_m,
-                    "ScenarioConfig::obstacle_radius_min_m", "must be in (0, max]");
-    detail::require(obstacle_offset_min_m >= 0.0 && obstacle_offset_min_m <= obstacle_offset_max_m,
-                    "ScenarioConfig::obstacle_offset_min_m", "must be in [0, max]");
-    detail::require(obstacle_y_min_m <= obstacle_y_max_m, "ScenarioConfig::obstacle_y_min_m",
-                    "must not exceed obstacle_y_max_m");
-    detail::require(pedestrian_radius_m > 0.0, "ScenarioConfig::pedestrian_radius_m",
-                    "must be positive");
-    detail::require(speed_min_mps > 0.0 && speed_min_mps <= speed_max_mps,
-                    "ScenarioConfig::speed_min_mps", "must be in (0, speed_max_mps]");
-    detail::require(speed_std_mps >= 0.0, "ScenarioConfig::speed_std_mps", "must be >= 0");
-    detail::require(goal_reached_m > 0.0, "ScenarioConfig::goal_reached_m", "must be positive");
-    detail::require(min_goal_distance_m >= 0.0 && min_goal_distance_m < area_size_m,
-                    "ScenarioConfig::min_goal_distance_m", "must be in [0, area_size_m)");
-    detail::require(stuck_factor > 0.0, "ScenarioConfig::stuck_factor", "must be positive");
+    coconav::detail::require(num_pedestrians >= 0, "ScenarioConfig::num_pedestrians",
+                             "must be non-negative");
+    coconav::detail::require(area_size_m > 2.0 * lane_margin_m, "ScenarioConfig::area_size_m",
+                             "must exceed twice lane_margin_m");
+    coconav::detail::require(start_y_m < goal_y_m, "ScenarioConfig::start_y_m",
+                             "must be below goal_y_m");
+    coconav::detail::require(endpoint_x_min_m <= endpoint_x_max_m,
+                             "ScenarioConfig::endpoint_x_min_m",
+                             "must not exceed endpoint_x_max_m");
+    coconav::detail::require(num_obstacles >= 0, "ScenarioConfig::num_obstacles",
+                             "must be non-negative");
+    coconav::detail::require(
+        obstacle_radius_min_m > 0.0 && obstacle_radius_min_m <= obstacle_radius_max_m,
+        "ScenarioConfig::obstacle_radius_min_m", "must be in (0, max]");
+    coconav::detail::require(
+        obstacle_offset_min_m >= 0.0 && obstacle_offset_min_m <= obstacle_offset_max_m,
+        "ScenarioConfig::obstacle_offset_min_m", "must be in [0, max]");
+    coconav::detail::require(obstacle_y_min_m <= obstacle_y_max_m,
+                             "ScenarioConfig::obstacle_y_min_m",
+                             "must not exceed obstacle_y_max_m");
+    coconav::detail::require(pedestrian_radius_m > 0.0, "ScenarioConfig::pedestrian_radius_m",
+                             "must be positive");
+    coconav::detail::require(speed_min_mps > 0.0 && speed_min_mps <= speed_max_mps,
+                             "ScenarioConfig::speed_min_mps", "must be in (0, speed_max_mps]");
+    coconav::detail::require(speed_std_mps >= 0.0, "ScenarioConfig::speed_std_mps", "must be >= 0");
+    coconav::detail::require(goal_reached_m > 0.0, "ScenarioConfig::goal_reached_m",
+                             "must be positive");
+    coconav::detail::require(min_goal_distance_m >= 0.0 && min_goal_distance_m < area_size_m,
+                             "ScenarioConfig::min_goal_distance_m", "must be in [0, area_size_m)");
+    coconav::detail::require(stuck_factor > 0.0, "ScenarioConfig::stuck_factor",
+                             "must be positive");
     social_force.validate();
     shift.validate();
   }
