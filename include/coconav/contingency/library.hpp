@@ -1,0 +1,364 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file
+/// Finite library of dynamically admissible contingency roll-outs Z_k^lib and the braking
+/// roll-out Z_k^br, with the selection rule of paper Eq. "compact_fallback_short".
+///
+/// Every candidate is generated from the current state x_k by the user's own `Dynamics::step()`
+/// with commands clamped to the box U = [control_lower, control_upper], so it is admissible by
+/// construction: whatever limits the model enforces inside step() hold along every candidate.
+/// Which commands a candidate uses is decided by the customization point `ContingencyPolicy`.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "coconav/certify/certifier.hpp"
+#include "coconav/core/error.hpp"
+#include "coconav/core/types.hpp"
+#include "coconav/models/dynamics.hpp"
+
+namespace coconav {
+
+/// The manoeuvres of the library (paper Sec. IV, "hold, slow, and straight/turning brake").
+enum class ContingencyKind {
+  kHold,            ///< repeat the previous command u_{k-1}
+  kSlow,            ///< previous command scaled by a factor in (0, 1)
+  kStraightBrake,   ///< stop without turning
+  kTurnLeftBrake,   ///< stop while turning left (positive yaw rate)
+  kTurnRightBrake,  ///< stop while turning right
+  kBrake,           ///< the braking roll-out Z_br (repeated `Dynamics::stop_control`)
+  kNone             ///< not a library roll-out (the nominal one); used in filter reports
+};
+
+/// Human-readable name of a ContingencyKind.
+inline const char* to_string(ContingencyKind k) noexcept {
+  switch (k) {
+    case ContingencyKind::kHold:
+      return "hold";
+    case ContingencyKind::kSlow:
+      return "slow";
+    case ContingencyKind::kStraightBrake:
+      return "straight_brake";
+    case ContingencyKind::kTurnLeftBrake:
+      return "turn_left_brake";
+    case ContingencyKind::kTurnRightBrake:
+      return "turn_right_brake";
+    case ContingencyKind::kBrake:
+      return "brake";
+    case ContingencyKind::kNone:
+      return "none";
+  }
+  return "unknown";
+}
+
+/// What a candidate asks of the policy.
+struct ContingencyRequest {
+  ContingencyKind kind = ContingencyKind::kHold;
+  double scale = 1.0;            ///< kSlow: speed factor in (0, 1); 1 otherwise
+  double turn_rate_radps = 0.0;  ///< turning brakes: signed yaw rate (+ left); 0 otherwise
+};
+
+namespace detail {
+
+template <class D, class = void>
+struct IsVelocityCommandModel : std::false_type {};
+
+// A model declares control = (linear speed, yaw rate) by naming the indices kVCmd, kOmegaCmd.
+template <class D>
+struct IsVelocityCommandModel<D, std::void_t<decltype(D::kVCmd), decltype(D::kOmegaCmd)>>
+    : std::bool_constant<std::is_convertible_v<decltype(D::kVCmd), int> &&
+                         std::is_convertible_v<decltype(D::kOmegaCmd), int>> {};
+
+}  // namespace detail
+
+/// True when `D` names its control indices `kVCmd` and `kOmegaCmd` (velocity-command models
+/// such as Unicycle): the default ContingencyPolicy then offers every manoeuvre.
+template <class D>
+inline constexpr bool is_velocity_command_model_v = detail::IsVelocityCommandModel<D>::value;
+
+/// Customization point: the command of candidate `req` at step t of its roll-out.
+///
+/// `command()` is called for t = 0..H-1 with x = x_{k+t|k} of the candidate being built,
+/// x0 = x_k, and u_prev = the previously executed command (nullptr when there is none). It
+/// writes D::kControlSize values into `u` and returns true, or returns false when the model
+/// cannot express the manoeuvre (the candidate is then absent from the library). The library
+/// clamps `u` to [control_lower, control_upper] afterwards, so a policy cannot break
+/// admissibility. Must not throw or allocate.
+///
+/// The primary template serves every model: kHold repeats u_prev (any model). For
+/// velocity-command models (`is_velocity_command_model_v<D>`, e.g. Unicycle):
+///   kSlow:          (s v_prev, s omega_prev): the same path curvature at a fraction s of the speed
+///   kStraightBrake: stop_control(x) with omega_cmd = 0
+///   kTurn*Brake:    stop_control(x) with omega_cmd = +-turn_rate
+/// Other models get only kHold (and Z_br, which needs no policy). To offer more, specialize:
+///
+/// ```cpp
+/// template <> struct coconav::ContingencyPolicy<MyDoubleIntegrator> {
+///   static bool command(const MyDoubleIntegrator& d, const coconav::ContingencyRequest& req,
+///                       const double* x0, const double* u_prev, const double* x, int t,
+///                       double* u) noexcept {
+///     // e.g. kSlow: accelerate towards s * v0 along the current velocity; kStraightBrake:
+///     // d.stop_control(x, u); return false for manoeuvres the model cannot express.
+///   }
+/// };
+/// ```
+template <class D, class = void>
+struct ContingencyPolicy {
+  static bool command(const D& dyn, const ContingencyRequest& req, const double* /*x0*/,
+                      const double* u_prev, const double* x, int /*t*/, double* u) noexcept {
+    constexpr int nu = D::kControlSize;
+    if (req.kind == ContingencyKind::kHold) {
+      if (u_prev == nullptr) return false;
+      for (int i = 0; i < nu; ++i) u[i] = u_prev[i];
+      return true;
+    }
+    if constexpr (is_velocity_command_model_v<D>) {
+      constexpr int iv = static_cast<int>(D::kVCmd);
+      constexpr int iw = static_cast<int>(D::kOmegaCmd);
+      switch (req.kind) {
+        case ContingencyKind::kSlow:
+          if (u_prev == nullptr) return false;
+          for (int i = 0; i < nu; ++i) u[i] = u_prev[i];
+          u[iv] = req.scale * u_prev[iv];
+          u[iw] = req.scale * u_prev[iw];
+          return true;
+        case ContingencyKind::kStraightBrake:
+        case ContingencyKind::kTurnLeftBrake:
+        case ContingencyKind::kTurnRightBrake:
+          dyn.stop_control(x, u);
+          u[iw] = req.turn_rate_radps;
+          return true;
+        default:
+          return false;
+      }
+    } else {
+      (void)dyn;
+      (void)x;
+      return false;
+    }
+  }
+};
+
+/// Library composition and the secondary cost J_sec.
+///
+/// J_sec(Z) = -w_speed * vbar(Z) + w_smooth * S(Z), where
+///   vbar(Z) = (1 / (H dt)) sum_{t=1..H} ||p_t - p_{t-1}||        mean path speed, m/s
+///   S(Z)    = (1 / H) sum_{t=0..H-1} sum_i ((u_{t,i} - u_{t-1,i}) / range_i)^2
+/// with u_{-1} = u_prev (the term is dropped when there is no previous command) and range_i =
+/// control_upper(i) - control_lower(i) (1 when that is not finite and positive). J_sec is in
+/// metres, like the margin it is traded against in argmax [m_k(Z) - J_sec(Z)].
+struct ContingencyConfig {
+  std::vector<double> slow_scales = {0.75, 0.5, 0.25};  ///< kSlow factors, each in (0, 1)
+  double turn_rate_radps = 0.5;                         ///< |yaw rate| of the turning brakes
+  double w_speed = 0.3;   ///< seconds: metres of margin worth one m/s of mean speed
+  double w_smooth = 0.1;  ///< metres per unit of normalized squared command change
+  bool include_hold = true;
+  bool include_straight_brake = true;
+  bool include_turning_brakes = true;
+
+  /// @throws ConfigError naming the field.
+  void validate() const {
+    for (const double s : slow_scales)
+      detail::require(std::isfinite(s) && s > 0.0 && s < 1.0, "ContingencyConfig::slow_scales",
+                      "every scale must be in (0, 1)");
+    detail::require(std::isfinite(turn_rate_radps) && turn_rate_radps >= 0.0,
+                    "ContingencyConfig::turn_rate_radps", "must be finite and >= 0");
+    detail::require(std::isfinite(w_speed) && w_speed >= 0.0, "ContingencyConfig::w_speed",
+                    "must be finite and >= 0");
+    detail::require(std::isfinite(w_smooth) && w_smooth >= 0.0, "ContingencyConfig::w_smooth",
+                    "must be finite and >= 0");
+  }
+};
+
+/// The library Z_k^lib and Z_k^br for one planning step, regenerated from each new state.
+///
+/// Storage for every candidate is allocated in the constructor; `generate()` never allocates.
+/// Candidates are stored in a fixed order (hold, slow in config order, straight brake, left
+/// brake, right brake), skipping those the policy cannot express; that order is the tie-break
+/// of the selection rule.
+template <class Dynamics>
+class ContingencyLibrary {
+  static_assert(is_dynamics_v<Dynamics>, "Dynamics must satisfy models/dynamics.hpp");
+
+ public:
+  static constexpr int kNx = Dynamics::kStateSize;
+  static constexpr int kNu = Dynamics::kControlSize;
+
+  /// @throws ConfigError on an invalid config or `horizon < 1` ("ContingencyLibrary::horizon").
+  ContingencyLibrary(const Dynamics& dyn, const ContingencyConfig& config, int horizon)
+      : dyn_(dyn), config_(config), horizon_(horizon) {
+    config_.validate();
+    detail::require(horizon >= 1, "ContingencyLibrary::horizon", "must be at least 1");
+    if (config_.include_hold) requests_.push_back({ContingencyKind::kHold, 1.0, 0.0});
+    for (const double s : config_.slow_scales)
+      requests_.push_back({ContingencyKind::kSlow, s, 0.0});
+    if (config_.include_straight_brake)
+      requests_.push_back({ContingencyKind::kStraightBrake, 1.0, 0.0});
+    if (config_.include_turning_brakes) {
+      requests_.push_back({ContingencyKind::kTurnLeftBrake, 1.0, config_.turn_rate_radps});
+      requests_.push_back({ContingencyKind::kTurnRightBrake, 1.0, -config_.turn_rate_radps});
+    }
+    candidates_.resize(requests_.size());
+    for (Rollout& r : candidates_) r.resize(horizon, kNx, kNu);
+    slot_request_.assign(requests_.size(), 0);
+    secondary_.assign(requests_.size(), 0.0);
+    braking_.resize(horizon, kNx, kNu);
+    braking_secondary_ = 0.0;
+  }
+
+  /// Rebuilds every candidate and Z_br from state `x0` (kNx values). `u_prev` (kNu values) is
+  /// the previously executed command, or nullptr at start-up (hold and slow are then absent).
+  /// Non-finite input yields non-finite roll-outs, which the certifier rejects; `finite()`
+  /// reports it.
+  void generate(const double* x0, const double* u_prev) noexcept {
+    size_ = 0;
+    for (int r = 0; r < static_cast<int>(requests_.size()); ++r) {
+      Rollout& z = candidates_[static_cast<std::size_t>(size_)];
+      if (!build(requests_[static_cast<std::size_t>(r)], x0, u_prev, z)) continue;
+      slot_request_[static_cast<std::size_t>(size_)] = r;
+      secondary_[static_cast<std::size_t>(size_)] = secondary_cost(z, u_prev);
+      ++size_;
+    }
+    ContingencyRequest brake{ContingencyKind::kBrake, 1.0, 0.0};
+    build(brake, x0, u_prev, braking_);
+    braking_secondary_ = secondary_cost(braking_, u_prev);
+    finite_ = braking_.all_finite();
+    for (int i = 0; i < size_; ++i)
+      finite_ = finite_ && candidates_[static_cast<std::size_t>(i)].all_finite();
+  }
+
+  /// Number of candidates generated by the last `generate()` (Z_br not included).
+  int size() const noexcept { return size_; }
+  /// Number of candidate slots (the most `size()` can be).
+  int capacity() const noexcept { return static_cast<int>(requests_.size()); }
+  int horizon() const noexcept { return horizon_; }
+
+  /// Candidate i in [0, size()).
+  const Rollout& candidate(int i) const noexcept {
+    return candidates_[static_cast<std::size_t>(i)];
+  }
+  ContingencyKind kind(int i) const noexcept { return request(i).kind; }
+  /// The request that produced candidate i (kind, slow scale, turn rate).
+  const ContingencyRequest& request(int i) const noexcept {
+    return requests_[static_cast<std::size_t>(slot_request_[static_cast<std::size_t>(i)])];
+  }
+  /// J_sec of candidate i (see ContingencyConfig), metres.
+  double secondary_cost(int i) const noexcept { return secondary_[static_cast<std::size_t>(i)]; }
+
+  /// The braking roll-out Z_br: `stop_control` applied at every state.
+  const Rollout& braking() const noexcept { return braking_; }
+  double braking_secondary_cost() const noexcept { return braking_secondary_; }
+
+  /// False when the last `generate()` produced a non-finite roll-out (non-finite x0 or u_prev).
+  bool finite() const noexcept { return finite_; }
+
+  const Dynamics& dynamics() const noexcept { return dyn_; }
+  const ContingencyConfig& config() const noexcept { return config_; }
+
+ private:
+  // Closed-loop roll-out of one request with the commands clamped to U.
+  bool build(const ContingencyRequest& req, const double* x0, const double* u_prev,
+             Rollout& z) const noexcept {
+    for (int i = 0; i < kNx; ++i) z.states(i, 0) = x0[i];
+    for (int t = 0; t < horizon_; ++t) {
+      const double* x = z.states.col(t).data();
+      double* u = z.controls.col(t).data();
+      if (req.kind == ContingencyKind::kBrake) {
+        dyn_.stop_control(x, u);
+      } else if (!ContingencyPolicy<Dynamics>::command(dyn_, req, x0, u_prev, x, t, u)) {
+        return false;
+      }
+      for (int i = 0; i < kNu; ++i)
+        u[i] = detail::clamp(u[i], dyn_.control_lower(i), dyn_.control_upper(i));
+      dyn_.template step<double>(x, u, z.states.col(t + 1).data());
+    }
+    for (int t = 0; t <= horizon_; ++t)
+      z.positions[static_cast<std::size_t>(t)] =
+          dyn_.template position<double>(z.states.col(t).data());
+    return true;
+  }
+
+  // J_sec (see ContingencyConfig).
+  double secondary_cost(const Rollout& z, const double* u_prev) const noexcept {
+    double path = 0.0;
+    for (int t = 1; t <= horizon_; ++t)
+      path +=
+          (z.positions[static_cast<std::size_t>(t)] - z.positions[static_cast<std::size_t>(t - 1)])
+              .norm();
+    const double mean_speed = path / (static_cast<double>(horizon_) * dyn_.dt());
+    double change = 0.0;
+    for (int t = 0; t < horizon_; ++t) {
+      for (int i = 0; i < kNu; ++i) {
+        if (t == 0 && u_prev == nullptr) continue;
+        const double before = t == 0 ? u_prev[i] : z.controls(i, t - 1);
+        const double range = dyn_.control_upper(i) - dyn_.control_lower(i);
+        const double scale = std::isfinite(range) && range > 0.0 ? range : 1.0;
+        const double d = (z.controls(i, t) - before) / scale;
+        change += d * d;
+      }
+    }
+    return -config_.w_speed * mean_speed +
+           config_.w_smooth * change / static_cast<double>(horizon_);
+  }
+
+  Dynamics dyn_;
+  ContingencyConfig config_;
+  int horizon_;
+  std::vector<ContingencyRequest> requests_;
+  std::vector<Rollout> candidates_;
+  std::vector<int> slot_request_;
+  std::vector<double> secondary_;
+  Rollout braking_;
+  double braking_secondary_ = 0.0;
+  int size_ = 0;
+  bool finite_ = false;
+};
+
+/// Outcome of the fallback rule of Eq. compact_fallback_short.
+struct FallbackSelection {
+  int candidate = -1;  ///< library index in [0, size()), or -1 for Z_br
+  ContingencyKind kind = ContingencyKind::kBrake;
+  Certificate certificate;          ///< of the selected roll-out
+  int candidates_certified = 0;     ///< |C_k^lib|
+  bool no_certified_action = true;  ///< N_k = 1{Gamma_k(Z_sel) = 0}
+};
+
+/// Eq. compact_fallback_short: among certified candidates C_k^lib, argmax [m_k(Z) - J_sec(Z)]
+/// (ties: lowest index; when both scores are +inf because m = +inf, the smaller J_sec wins);
+/// if C_k^lib is empty, Z_br, which is then certified only if Gamma_k(Z_br) = 1.
+template <class Dynamics>
+FallbackSelection select_fallback(const ContingencyLibrary<Dynamics>& library,
+                                  const Certifier& certifier, const Forecast& forecast,
+                                  const double* q_eff, const StaticObstacles& obstacles) noexcept {
+  FallbackSelection out;
+  double best_score = -std::numeric_limits<double>::infinity();
+  double best_jsec = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < library.size(); ++i) {
+    const Certificate c = certifier.certify(library.candidate(i), forecast, q_eff, obstacles);
+    if (!c.certified) continue;
+    ++out.candidates_certified;
+    const double jsec = library.secondary_cost(i);
+    const double score = c.margin - jsec;
+    const bool better = out.candidate < 0 || score > best_score ||
+                        (score == best_score && std::isinf(score) && jsec < best_jsec);
+    if (better) {
+      out.candidate = i;
+      out.kind = library.kind(i);
+      out.certificate = c;
+      best_score = score;
+      best_jsec = jsec;
+    }
+  }
+  if (out.candidate < 0) {
+    out.kind = ContingencyKind::kBrake;
+    out.certificate = certifier.certify(library.braking(), forecast, q_eff, obstacles);
+  }
+  out.no_certified_action = !out.certificate.certified;
+  return out;
+}
+
+}  // namespace coconav
