@@ -7,8 +7,10 @@
 /// as CSV, and per-episode traces as CSV for scripts/plot_figures.py.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
