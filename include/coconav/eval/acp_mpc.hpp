@@ -221,6 +221,7 @@ class AcpMpc {
                       Vec2::Zero());
     costs_.assign(static_cast<std::size_t>(n), 0.0);
     feasible_.assign(static_cast<std::size_t>(n), 0);
+    usable_.assign(static_cast<std::size_t>(std::max(config_.max_pedestrians, 1)), 0);
   }
 
   const AcpMpcConfig& config() const noexcept { return config_; }
@@ -266,8 +267,9 @@ class AcpMpc {
         ++result_.pedestrians_rejected;
         continue;
       }
-      ++used;
+      usable_[static_cast<std::size_t>(used++)] = j;
     }
+    num_usable_ = used;
     result_.pedestrians_used = used;
 
     const int n = num_paths();
@@ -321,17 +323,13 @@ class AcpMpc {
                       static_cast<std::size_t>(tau)];
   }
 
-  // Hard constraints at step tau (same track selection as the count in solve()).
+  // Hard constraints at step tau over the tracks selected in solve().
   bool clear_of_everything(const Vec2& q, int tau, const Forecast& forecast, const double* radii,
                            const StaticObstacles& obstacles) const noexcept {
     const double rr = config_.robot_radius_m;
     const double r = radii[tau - 1];
-    int used = 0;
-    for (int j = 0; j < forecast.size() && used < config_.max_pedestrians; ++j) {
-      bool finite = std::isfinite(forecast.radius(j));
-      for (int t = 1; t <= config_.horizon && finite; ++t) finite = forecast.at(j, t).allFinite();
-      if (!finite) continue;
-      ++used;
+    for (int u = 0; u < num_usable_; ++u) {
+      const int j = usable_[static_cast<std::size_t>(u)];
       const double need = rr + forecast.radius(j) + r;  // may be +inf: never satisfied
       if (!((q - forecast.at(j, tau)).norm() >= need)) return false;
     }
@@ -348,6 +346,8 @@ class AcpMpc {
   std::vector<Vec2> positions_;
   std::vector<double> costs_;
   std::vector<char> feasible_;
+  std::vector<int> usable_;  // forecast indices of the constrained tracks (finite, in capacity)
+  int num_usable_ = 0;
   AcpMpcResult result_;
 };
 
