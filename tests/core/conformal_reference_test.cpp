@@ -131,8 +131,8 @@ long run_delayed(const ReferenceRun& run, const CsvTable& table, FakeMiss fake_m
   HorizonCalibrator cal(h, capped(config_for(run), table.rows.size()));
   const std::size_t n = table.rows.size();
   std::vector<double> issued(n + 1, cal.q_raw(h));  // thresholds issued before any maturity
-  std::vector<double> scores(n);
-  for (std::size_t t = 0; t < n; ++t) scores[t] = table.number(t, "score");
+  std::vector<double> scores;
+  for (std::size_t t = 0; t < n; ++t) scores.push_back(table.number(t, "score"));
   long first_difference = -1;
   *bit_exact = true;
   for (std::size_t t = 0; t < n; ++t) {
@@ -164,6 +164,16 @@ void check_ahead_many(const ReferenceRun& run, const CsvTable& table) {
     EXPECT_TRUE(bit_exact) << run.file;
     std::printf("[ reference ] %s: horizon %ld with the unset-slot quirk as input: %s\n",
                 run.file.c_str(), h, bit_exact ? "bit-exact" : "differs");
+    // Our semantics proper: consumption T_burnin+1 (at iteration T_burnin+h) is judged on its
+    // real coverage (s_6 = 1 <= +inf: covered), so alpha_t differs from then on; nothing can
+    // differ earlier. For C the "higher" index of t = 9 happens to coincide (ceil(6 * 0.825) =
+    // ceil(6 * 0.725) = 5), so the first different threshold is at t = 10.
+    const long plain = run_delayed(
+        run, table, [](long) { return false; }, &bit_exact);
+    EXPECT_GE(plain, static_cast<long>(burnin) + h + 1) << run.file;
+    if (run.sequence == "C") {
+      EXPECT_EQ(plain, 10) << run.file;
+    }
     return;
   }
   // Tracker and integrator: flags 0 .. h-2 are never written (the first h-1 iterations skip).

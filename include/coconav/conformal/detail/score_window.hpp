@@ -55,7 +55,13 @@ class ScoreWindow {
   /// Precondition: out holds at least that many values.
   std::size_t copy_newest(std::size_t n, double* out) const noexcept {
     n = std::min(n, size_);
-    for (std::size_t i = 0; i < n; ++i) out[i] = newest(n - 1 - i);
+    const std::size_t cap = data_.size();
+    // The newest n values end just before head_; they wrap at most once.
+    const std::size_t start = (head_ + cap - n) % (cap == 0 ? 1 : cap);
+    const std::size_t first = std::min(n, cap - start);
+    std::copy(data_.begin() + static_cast<std::ptrdiff_t>(start),
+              data_.begin() + static_cast<std::ptrdiff_t>(start + first), out);
+    std::copy(data_.begin(), data_.begin() + static_cast<std::ptrdiff_t>(n - first), out + first);
     return n;
   }
 

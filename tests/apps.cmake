@@ -1,0 +1,14 @@
+# SPDX-License-Identifier: MIT
+# Tests that run the built command-line apps. Include from tests/CMakeLists.txt:
+#   include(${CMAKE_CURRENT_SOURCE_DIR}/apps.cmake)
+# The app target is defined later (examples/), which is fine: $<TARGET_FILE:...> is resolved at
+# generation time.
+if(COCONAV_BUILD_EXAMPLES)
+  find_program(COCONAV_BASH bash)
+  if(COCONAV_BASH)
+    add_test(NAME CalibrateApp.ReproducesReferenceTraces
+             COMMAND ${COCONAV_BASH} ${CMAKE_CURRENT_LIST_DIR}/../scripts/check_calibrate_app.sh
+                     $<TARGET_FILE:coconav_calibrate> ${CMAKE_CURRENT_LIST_DIR}/data/cpi)
+    set_tests_properties(CalibrateApp.ReproducesReferenceTraces PROPERTIES TIMEOUT 120)
+  endif()
+endif()
