@@ -91,15 +91,17 @@ if(_mpc_tus)
 endif()
 
 # Poisoned copy of the Ceres include tree (same file names, each an #error) for the core TUs.
+# The classification above is redone when the header list changes (CONFIGURE_DEPENDS), not when
+# a header's includes change; then the #error asks for a re-run of cmake.
 set(_poison "${CMAKE_CURRENT_BINARY_DIR}/poison")
 if(TARGET Ceres::ceres)
   get_target_property(_ceres_dirs Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
   foreach(d IN LISTS _ceres_dirs)
-    if(EXISTS "${d}/ceres/ceres.h" AND NOT EXISTS "${_poison}/ceres/ceres.h")
+    if(EXISTS "${d}/ceres/ceres.h")
       file(GLOB_RECURSE _ceres_files RELATIVE "${d}" "${d}/ceres/*")
       foreach(f IN LISTS _ceres_files)
-        file(WRITE "${_poison}/${f}"
-             "#error \"a Ceres-free CoCoNav header includes <${f}>; move it under mpc/\"\n")
+        _coconav_write_tu("${_poison}/${f}" "#error \"a CoCoNav header classified Ceres-free \
+includes <${f}>: re-run cmake if it now includes an mpc/ header, else include Ceres only in mpc/\"\n")
       endforeach()
     endif()
   endforeach()
