@@ -162,9 +162,10 @@ struct ContingencyConfig {
 
   /// @throws ConfigError naming the field.
   void validate() const {
-    for (const double s : slow_scales)
+    for (const double s : slow_scales) {
       detail::require(std::isfinite(s) && s > 0.0 && s < 1.0, "ContingencyConfig::slow_scales",
                       "every scale must be in (0, 1)");
+    }
     detail::require(std::isfinite(turn_rate_radps) && turn_rate_radps >= 0.0,
                     "ContingencyConfig::turn_rate_radps", "must be finite and >= 0");
     detail::require(std::isfinite(w_speed) && w_speed >= 0.0, "ContingencyConfig::w_speed",
@@ -272,23 +273,26 @@ class ContingencyLibrary {
       } else if (!ContingencyPolicy<Dynamics>::command(dyn_, req, x0, u_prev, x, t, u)) {
         return false;
       }
-      for (int i = 0; i < kNu; ++i)
+      for (int i = 0; i < kNu; ++i) {
         u[i] = detail::clamp(u[i], dyn_.control_lower(i), dyn_.control_upper(i));
+      }
       dyn_.template step<double>(x, u, z.states.col(t + 1).data());
     }
-    for (int t = 0; t <= horizon_; ++t)
+    for (int t = 0; t <= horizon_; ++t) {
       z.positions[static_cast<std::size_t>(t)] =
           dyn_.template position<double>(z.states.col(t).data());
+    }
     return true;
   }
 
   // J_sec (see ContingencyConfig).
   double secondary_cost(const Rollout& z, const double* u_prev) const noexcept {
     double path = 0.0;
-    for (int t = 1; t <= horizon_; ++t)
+    for (int t = 1; t <= horizon_; ++t) {
       path +=
           (z.positions[static_cast<std::size_t>(t)] - z.positions[static_cast<std::size_t>(t - 1)])
               .norm();
+    }
     const double mean_speed = path / (static_cast<double>(horizon_) * dyn_.dt());
     double change = 0.0;
     for (int t = 0; t < horizon_; ++t) {
