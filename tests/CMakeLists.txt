@@ -33,3 +33,11 @@ endif()
 
 # Header self-containment: one generated translation unit per public header.
 add_subdirectory(headers)
+
+# Tests that run the command-line apps.
+include(${CMAKE_CURRENT_SOURCE_DIR}/apps.cmake)
+
+# Allocation counting replaces the global operator new, which the sanitizers also replace.
+if(NOT COCONAV_SANITIZE)
+  add_subdirectory(alloc)
+endif()

@@ -39,6 +39,24 @@ class HorizonCalibrator {
     refresh_all();
   }
 
+  /// One configuration per horizon (index tau-1), e.g. a prior `initial_threshold` growing with
+  /// tau or learning rates scaled by the score range of each horizon.
+  /// @throws ConfigError if `per_horizon` is empty ("HorizonCalibrator::horizon") or any entry
+  /// is invalid.
+  explicit HorizonCalibrator(const std::vector<CalibratorConfig>& per_horizon)
+      : horizon_((detail::require(!per_horizon.empty(), "HorizonCalibrator::horizon",
+                                  "needs at least one horizon"),
+                  static_cast<int>(per_horizon.size()))) {
+    states_.reserve(per_horizon.size());
+    for (const CalibratorConfig& c : per_horizon) {
+      c.validate();
+      states_.emplace_back(c);
+    }
+    q_raw_.assign(per_horizon.size(), 0.0);
+    q_eff_.assign(per_horizon.size(), 0.0);
+    refresh_all();
+  }
+
   int horizon() const noexcept { return horizon_; }
 
   /// Feeds the matured score s_k^tau (tau in [1, horizon()]), judged against the threshold

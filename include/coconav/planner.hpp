@@ -1,0 +1,451 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file
+/// The reference composition: one step of Algorithm 1 of the paper per call.
+///
+/// `CoCoNavPlanner<Dynamics, Predictor, NominalPlanner>` owns one instance of every stage and
+/// runs them in the order of Algorithm 1. Every stage is also usable on its own; the planner
+/// exposes them (`calibrator()`, `archive()`, `certifier()`, ...) for inspection, and the
+/// predictor and nominal planner are template parameters so that users can substitute theirs.
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "coconav/certify/certifier.hpp"
+#include "coconav/conformal/calibrator.hpp"
+#include "coconav/conformal/horizon_calibrator.hpp"
+#include "coconav/contingency/library.hpp"
+#include "coconav/core/error.hpp"
+#include "coconav/core/track_history.hpp"
+#include "coconav/core/types.hpp"
+#include "coconav/models/dynamics.hpp"
+#include "coconav/mpc/soft_mpc.hpp"
+#include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/predictor.hpp"
+#include "coconav/safety/ledger.hpp"
+#include "coconav/safety/safety_filter.hpp"
+#include "coconav/safety/violation.hpp"
+#include "coconav/scoring/forecast_archive.hpp"
+
+namespace coconav {
+
+/// Configuration of the whole pipeline. Sizes (horizon, capacities) are copied into every stage
+/// by the planner, so they are set here once; the stage configs carry the rest.
+struct PlannerConfig {
+  int horizon = 12;          ///< H, planning/forecast/calibration steps
+  int max_pedestrians = 64;  ///< capacity of tracks, forecasts, archive and MPC penalties
+  int history_length = 8;    ///< L, steps of pedestrian history kept for the predictor
+  /// Pedestrians within this distance of the robot are safety-relevant: they form J_k (the
+  /// forecast that is scored, planned around and certified), and a relevant track that
+  /// vanishes, or a relevant pedestrian that appears without a track, is a perception
+  /// exception B. Must exceed d_safe + R_r + R_j + (pedestrian + robot speed) * dt so that no
+  /// irrelevant pedestrian can violate the clearance within one step (docs/design.md); larger
+  /// values let the planner react earlier but make the joint score, hence the radii, larger.
+  double relevance_radius_m = 5.0;
+  /// Prior radius growth, m/s: before the first score of horizon tau matures, CPI and the
+  /// quantile tracker issue q^tau = initial_radius_rate_mps * tau * dt instead of
+  /// CpiConfig::initial_threshold, so that the start-up transient neither trusts forecasts as
+  /// exact (q = 0) nor saturates every horizon to +inf after a run of early misses. 0 restores
+  /// the reference behaviour (q_0 = initial_threshold). ACI always starts at +inf.
+  double initial_radius_rate_mps = 0.3;
+  JointScore score = JointScore::kStacked;  ///< joint score of Eq. (compact_joint_score)
+  CalibratorConfig calibrator;              ///< one independent state per horizon tau
+  CertifierConfig certifier;                ///< d_safe, epsilon, robot radius, obstacle margin
+  ContingencyConfig contingency;            ///< the fallback library
+  SoftMpcConfig mpc;                        ///< the relaxed planner (horizon overwritten)
+  /// Run the a posteriori verification (Algorithm 1 lines 7-17). `false` executes the nominal
+  /// roll-out whenever the solver returns a usable one, certified or not: this is the
+  /// "Soft-only MPC" ablation of the paper and is never what a deployment wants.
+  bool verify = true;
+  /// Hard deadline of the nominal solve, seconds. `SoftMpcConfig::time_budget_s` is the soft
+  /// budget of an anytime solver: when it runs out, the best iterate so far is still a
+  /// dynamically feasible roll-out and goes to the certifier like any other. A solve whose wall
+  /// time exceeds `deadline_s` (the process was preempted, or the solver ignored its budget)
+  /// is a blown deadline: its roll-out is discarded and the cycle ends in a certified
+  /// contingency or the brake, counted in `StepFaults::deadline_exceeded`. +inf disables it.
+  double deadline_s = 0.05;
+
+  void validate() const {
+    detail::require(horizon >= 1, "PlannerConfig::horizon", "must be at least 1");
+    detail::require(max_pedestrians >= 1, "PlannerConfig::max_pedestrians", "must be at least 1");
+    detail::require(history_length >= 1, "PlannerConfig::history_length", "must be at least 1");
+    detail::require(deadline_s > 0.0, "PlannerConfig::deadline_s", "must be > 0 (+inf: none)");
+    detail::require(std::isfinite(initial_radius_rate_mps) && initial_radius_rate_mps >= 0.0,
+                    "PlannerConfig::initial_radius_rate_mps", "must be finite and >= 0");
+    detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
+                    "PlannerConfig::relevance_radius_m", "must be positive");
+    calibrator.validate();
+    certifier.validate();
+    contingency.validate();
+  }
+};
+
+/// What the user hands the planner each cycle. Pointers are borrowed for the call only.
+template <class Dynamics>
+struct PlannerInput {
+  using State = Eigen::Matrix<double, Dynamics::kStateSize, 1>;
+  double time_s = 0.0;          ///< observation time stamp, seconds; must strictly increase
+  State state = State::Zero();  ///< robot state x_k
+  /// Tracked pedestrians Y_k (ids, positions, radii). nullptr means "no pedestrians".
+  const std::vector<PedestrianObservation>* pedestrians = nullptr;
+  /// Static obstacles S_o. nullptr means none.
+  const StaticObstacles* obstacles = nullptr;
+  MpcReference reference;  ///< goal and desired speed for J_track
+};
+
+/// Faults seen in one cycle. Each one degrades the cycle to a certified contingency or the
+/// brake; none of them throws.
+struct StepFaults {
+  bool time_rejected = false;        ///< time stamp not increasing: frame ignored, robot brakes
+  bool state_non_finite = false;     ///< x_k has NaN/inf: robot brakes, N_k = 1
+  int observations_rejected = 0;     ///< NaN, duplicate or overflowing pedestrian entries
+  bool predictor_failed = false;     ///< predictor returned false or a non-finite forecast
+  bool predictor_threw = false;      ///< predictor threw (caught here)
+  bool forecast_incomplete = false;  ///< a tracked pedestrian was left without a forecast
+  bool solver_unusable = false;      ///< the nominal solver failed or returned non-finite output
+  bool deadline_exceeded = false;    ///< the solve overran PlannerConfig::deadline_s
+  bool any() const noexcept {
+    return time_rejected || state_non_finite || observations_rejected > 0 || predictor_failed ||
+           predictor_threw || forecast_incomplete || solver_unusable || deadline_exceeded;
+  }
+};
+
+/// Everything one cycle decided and why.
+template <class Dynamics>
+struct StepReport {
+  using Control = Eigen::Matrix<double, Dynamics::kControlSize, 1>;
+  std::int64_t k = 0;                 ///< planning step index (0 on the first call)
+  Control command = Control::Zero();  ///< u_k, the first control of Z_sel
+  Mode mode = Mode::kBraking;         ///< which roll-out was executed
+  ContingencyKind contingency = ContingencyKind::kBrake;  ///< when mode == kContingency
+  Certificate nominal;                ///< certificate of Z_nom (invalid when no nominal)
+  Certificate selected;               ///< certificate of Z_sel
+  MpcReport solver;                   ///< report of the relaxed planner
+  bool perception_exception = false;  ///< B_k
+  bool no_certified_action = false;   ///< N_k
+  bool violation = false;             ///< V_k, judged on the observed pedestrians
+  bool miss_one_step = false;         ///< e^{1,raw}_k
+  int tracked = 0;                    ///< |J_k|
+  StepFaults faults;
+  const double* q_eff = nullptr;  ///< H radii q_{k+1}^{tau,eff}, valid until the next step()
+  const double* q_raw = nullptr;  ///< H thresholds q_{k+1}^{tau,raw}
+  double cycle_time_s = 0.0;      ///< wall time of this step()
+};
+
+/// Algorithm 1 as one class.
+///
+/// Preconditions: `Dynamics` satisfies the dynamics contract (docs/functor_contracts.md) and is
+/// the model the robot actually follows at the planning step; `Predictor` satisfies the
+/// predictor contract. All storage is allocated in the constructor; `step()` allocates nothing
+/// once the solver has warmed up, never throws and never prints.
+template <class Dynamics, class Predictor = ConstantVelocityPredictor,
+          class NominalPlanner = SoftMpc<Dynamics>>
+class CoCoNavPlanner {
+  static_assert(is_dynamics_v<Dynamics>, "Dynamics does not satisfy the dynamics contract");
+  static_assert(is_predictor_v<Predictor>, "Predictor does not satisfy the predictor contract");
+
+ public:
+  using Input = PlannerInput<Dynamics>;
+  using Report = StepReport<Dynamics>;
+  static constexpr int kNx = Dynamics::kStateSize;
+  static constexpr int kNu = Dynamics::kControlSize;
+
+  /// @throws ConfigError when the configuration is inconsistent.
+  CoCoNavPlanner(const Dynamics& dynamics, Predictor predictor, const PlannerConfig& config)
+      : dynamics_(dynamics),
+        predictor_(std::move(predictor)),
+        config_(validated(config)),
+        history_(TrackHistoryConfig{config.history_length, config.max_pedestrians}),
+        archive_(make_archive_config(config)),
+        calibrator_(per_horizon_calibrators(config, dynamics.dt())),
+        raw_forecast_(config.horizon, config.max_pedestrians),
+        forecast_(config.horizon, config.max_pedestrians),
+        nominal_(dynamics, make_mpc_config(config)),
+        certifier_(config.certifier),
+        library_(dynamics, config.contingency, config.horizon),
+        filter_(),
+        ledger_(LedgerConfig{alpha_of(config.calibrator), c_sat_of(config.calibrator)}) {
+    q_raw_.assign(static_cast<std::size_t>(config.horizon), 0.0);
+    q_eff_.assign(static_cast<std::size_t>(config.horizon), 0.0);
+    reset();
+  }
+
+  /// One cycle of Algorithm 1: score, calibrate, predict, solve, certify, select, archive.
+  const Report& step(const Input& in) noexcept {
+    const auto t0 = std::chrono::steady_clock::now();
+    Report& r = report_;
+    r = Report{};
+    r.k = k_;
+    const Vec2 p = dynamics_.position(in.state.data());
+    static const std::vector<PedestrianObservation> kNone;
+    const std::vector<PedestrianObservation>& peds = in.pedestrians ? *in.pedestrians : kNone;
+    static const StaticObstacles kNoObstacles;
+    const StaticObstacles& obstacles = in.obstacles ? *in.obstacles : kNoObstacles;
+
+    const bool time_ok = k_ == 0 || in.time_s > last_time_s_;
+    const bool state_ok = in.state.allFinite();
+    r.faults.time_rejected = !time_ok;
+    r.faults.state_non_finite = !state_ok;
+
+    // Lines 1-3: observe, evaluate the delayed scores, update the calibrators. A frame with a
+    // bad time stamp or state is not used for calibration at all.
+    bool b = false;
+    if (time_ok && state_ok) {
+      last_time_s_ = in.time_s;
+      r.violation =
+          violation(p, config_.certifier.robot_radius_m, peds, config_.certifier.d_safe_m);
+      const TrackUpdateStatus ts = history_.update(k_, peds);
+      r.faults.observations_rejected =
+          ts.rejected_non_finite + ts.rejected_duplicate + ts.rejected_overflow;
+      // A rejected entry is a pedestrian whose position we cannot use: conservatively a
+      // perception exception (its forecast, if any, cannot be scored or trusted).
+      b = r.faults.observations_rejected > 0 || ts.time_rejected;
+      const ArchiveReport& ar = archive_.evaluate(k_, history_, p);
+      b = b || ar.perception_exception();
+      for (int tau = 1; tau <= config_.horizon; ++tau) {
+        const HorizonScore& hs = ar.per_tau[static_cast<std::size_t>(tau - 1)];
+        if (!hs.available) continue;
+        const CalibrationUpdate u = calibrator_.update(tau, hs.score, hs.issued_q_raw);
+        if (tau == 1 && u.status == CalibrationStatus::kOk) r.miss_one_step = u.miss;
+      }
+    } else {
+      b = true;
+    }
+    r.perception_exception = b;
+    // The ledger pairs V_{k}, e_{k}, B_{k} with N_{k-1} (Theorem 1, shifted by one).
+    if (k_ > 0) {
+      ledger_.record(LedgerEntry{r.violation, r.miss_one_step, b, last_no_certified_, last_mode_});
+    }
+    for (int tau = 1; tau <= config_.horizon; ++tau) {
+      q_raw_[static_cast<std::size_t>(tau - 1)] = calibrator_.q_raw(tau);
+      q_eff_[static_cast<std::size_t>(tau - 1)] = calibrator_.q_eff(tau);
+    }
+    r.q_raw = q_raw_.data();
+    r.q_eff = q_eff_.data();
+
+    // Line 4: predict. A failing predictor leaves no valid forecast: nothing can be certified
+    // against the tracked pedestrians, so the filter ends in the brake with N_k = 1.
+    bool forecast_ok = time_ok && state_ok;
+    forecast_.clear();
+    if (forecast_ok) {
+      forecast_ok = run_predictor(r.faults, p);
+      r.tracked = forecast_.size();
+    }
+
+    // Lines 5-6: the relaxed planner proposes Z_nom (never trusted as safe).
+    const Rollout* nominal = nullptr;
+    if (forecast_ok) {
+      r.solver = nominal_.solve(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles);
+      r.faults.solver_unusable = !r.solver.usable;
+      r.faults.deadline_exceeded = !(r.solver.solve_time_s <= config_.deadline_s);
+      if (r.solver.usable && !r.faults.deadline_exceeded) nominal = &nominal_.rollout();
+    }
+
+    // Lines 7-17: verify and select. The contingency library is generated from the current
+    // state and the command applied last cycle.
+    if (state_ok) {
+      library_.generate(in.state.data(), u_prev_.data());
+    } else {
+      library_.generate(safe_state_.data(), u_prev_.data());
+    }
+    if (!forecast_ok) invalidate_forecast();
+    const FilterDecision& d =
+        filter_.select(nominal, library_, certifier_, forecast_, q_eff_.data(), obstacles);
+    const Rollout* chosen = &filter_.selected();
+    r.nominal = d.nominal;
+    r.selected = d.selected;
+    r.mode = d.mode;
+    r.contingency = d.kind;
+    r.no_certified_action = d.no_certified_action;
+    if (!config_.verify && nominal != nullptr) {
+      // Soft-only ablation: execute the nominal whatever its certificate says.
+      chosen = nominal;
+      r.mode = Mode::kNominal;
+      r.selected = d.nominal;
+      r.no_certified_action = !d.nominal.certified;
+    }
+
+    // Line 18: archive the issued forecast with its thresholds q_{k+1}^{tau,raw}.
+    if (forecast_ok) archive_.issue(k_, forecast_, q_raw_.data(), p);
+
+    // Line 19: execute the first control.
+    r.command = chosen->controls.col(0);
+    if (!r.command.allFinite()) r.command.setZero();
+    u_prev_ = r.command;
+    if (state_ok) safe_state_ = in.state;
+    last_no_certified_ = r.no_certified_action;
+    last_mode_ = r.mode;
+    ++k_;
+    r.cycle_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
+
+  /// Forgets every track, forecast, calibration state and ledger entry.
+  void reset() noexcept {
+    history_.reset();
+    archive_.reset();
+    calibrator_.reset();
+    nominal_.reset();
+    ledger_ =
+        SafetyLedger(LedgerConfig{alpha_of(config_.calibrator), c_sat_of(config_.calibrator)});
+    forecast_.clear();
+    u_prev_.setZero();
+    safe_state_.setZero();
+    k_ = 0;
+    last_time_s_ = -std::numeric_limits<double>::infinity();
+    last_no_certified_ = false;
+    last_mode_ = Mode::kBraking;
+  }
+
+  const PlannerConfig& config() const noexcept { return config_; }
+  const Report& last_report() const noexcept { return report_; }
+  const SafetyLedger& ledger() const noexcept { return ledger_; }
+  const HorizonCalibrator& calibrator() const noexcept { return calibrator_; }
+  const ForecastArchive& archive() const noexcept { return archive_; }
+  const TrackHistory& tracks() const noexcept { return history_; }
+  const Forecast& forecast() const noexcept { return forecast_; }
+  const Certifier& certifier() const noexcept { return certifier_; }
+  const ContingencyLibrary<Dynamics>& contingencies() const noexcept { return library_; }
+  const Rollout& selected_rollout() const noexcept { return filter_.selected(); }
+  NominalPlanner& nominal_planner() noexcept { return nominal_; }
+  Predictor& predictor() noexcept { return predictor_; }
+  const Dynamics& dynamics() const noexcept { return dynamics_; }
+
+ private:
+  static const PlannerConfig& validated(const PlannerConfig& c) {
+    c.validate();
+    return c;
+  }
+  static ArchiveConfig make_archive_config(const PlannerConfig& c) {
+    ArchiveConfig a;
+    a.horizon = c.horizon;
+    a.max_tracks = c.max_pedestrians;
+    a.score = c.score;
+    a.relevance_radius_m = c.relevance_radius_m;
+    return a;
+  }
+  static SoftMpcConfig make_mpc_config(const PlannerConfig& c) {
+    SoftMpcConfig m = c.mpc;
+    m.horizon = c.horizon;
+    m.robot_radius_m = c.certifier.robot_radius_m;
+    m.d_safe_m = c.certifier.d_safe_m;
+    return m;
+  }
+  static std::vector<CalibratorConfig> per_horizon_calibrators(const PlannerConfig& c, double dt) {
+    std::vector<CalibratorConfig> out(static_cast<std::size_t>(c.horizon), c.calibrator);
+    if (c.initial_radius_rate_mps > 0.0) {
+      for (int tau = 1; tau <= c.horizon; ++tau) {
+        const double q0 = c.initial_radius_rate_mps * tau * dt;
+        out[static_cast<std::size_t>(tau - 1)].cpi.initial_threshold = q0;
+        out[static_cast<std::size_t>(tau - 1)].quantile_tracker.initial_threshold = q0;
+      }
+    }
+    return out;
+  }
+  static double alpha_of(const CalibratorConfig& c) {
+    switch (c.method) {
+      case CalibratorMethod::kCpi:
+        return c.cpi.alpha;
+      case CalibratorMethod::kQuantileTracker:
+        return c.quantile_tracker.alpha;
+      case CalibratorMethod::kAci:
+        return c.aci.alpha;
+    }
+    return c.cpi.alpha;
+  }
+  /// Proposition 1 holds for CPI only; the other calibrators carry no finite-sample bound.
+  static double c_sat_of(const CalibratorConfig& c) {
+    return c.method == CalibratorMethod::kCpi ? c.cpi.c_sat
+                                              : std::numeric_limits<double>::infinity();
+  }
+
+  /// Runs the user's predictor on every track, catching everything, then keeps the forecasts
+  /// of the safety-relevant tracks (J_k: within relevance_radius_m of the robot). Fails when a
+  /// relevant track has no forecast or a non-finite one.
+  bool run_predictor(StepFaults& f, const Vec2& robot) noexcept {
+    bool ok = false;
+    raw_forecast_.clear();
+    try {
+      ok = predictor_(static_cast<const TrackHistory&>(history_), raw_forecast_);
+    } catch (...) {
+      f.predictor_threw = true;
+      ok = false;
+    }
+    if (!ok) {
+      f.predictor_failed = true;
+      return false;
+    }
+    if (raw_forecast_.horizon() != config_.horizon) {
+      f.predictor_failed = true;
+      return false;
+    }
+    const double r2 = config_.relevance_radius_m * config_.relevance_radius_m;
+    for (int i = 0; i < history_.size(); ++i) {
+      if ((history_.position(i, 0) - robot).squaredNorm() > r2) continue;
+      const int src = raw_forecast_.find(history_.id(i));
+      if (src < 0) {
+        f.forecast_incomplete = true;
+        return false;
+      }
+      const int dst = forecast_.add(raw_forecast_.id(src), raw_forecast_.radius(src));
+      if (dst < 0) {  // more relevant tracks than capacity: cannot certify against all
+        f.forecast_incomplete = true;
+        return false;
+      }
+      for (int tau = 1; tau <= config_.horizon; ++tau) {
+        const Vec2& y = raw_forecast_.at(src, tau);
+        if (!y.allFinite()) {
+          f.predictor_failed = true;
+          return false;
+        }
+        forecast_.at(dst, tau) = y;
+      }
+    }
+    return true;
+  }
+
+  /// Makes the certifier reject every roll-out while pedestrians are tracked: one entry per
+  /// tracked pedestrian with a non-finite forecast. With no tracked pedestrian and a valid
+  /// state the forecast is simply empty.
+  void invalidate_forecast() noexcept {
+    forecast_.clear();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const int n = history_.size() > 0 ? history_.size() : 1;
+    for (int i = 0; i < n && i < forecast_.capacity(); ++i) {
+      const int j = forecast_.add(i < history_.size() ? history_.id(i) : -1, 0.0);
+      for (int tau = 1; tau <= config_.horizon; ++tau) forecast_.at(j, tau) = Vec2(nan, nan);
+    }
+  }
+
+  Dynamics dynamics_;
+  Predictor predictor_;
+  PlannerConfig config_;
+  TrackHistory history_;
+  ForecastArchive archive_;
+  HorizonCalibrator calibrator_;
+  Forecast raw_forecast_;  ///< the predictor's output for every track
+  Forecast forecast_;      ///< Yhat_k over J_k, the safety-relevant tracks
+  NominalPlanner nominal_;
+  Certifier certifier_;
+  ContingencyLibrary<Dynamics> library_;
+  SafetyFilter<Dynamics> filter_;
+  SafetyLedger ledger_;
+  std::vector<double> q_raw_;
+  std::vector<double> q_eff_;
+  Report report_;
+  Eigen::Matrix<double, kNu, 1> u_prev_ = Eigen::Matrix<double, kNu, 1>::Zero();
+  Eigen::Matrix<double, kNx, 1> safe_state_ = Eigen::Matrix<double, kNx, 1>::Zero();
+  std::int64_t k_ = 0;
+  double last_time_s_ = 0.0;
+  bool last_no_certified_ = false;
+  Mode last_mode_ = Mode::kBraking;
+};
+
+}  // namespace coconav
