@@ -18,9 +18,11 @@ namespace calibration_defaults {
 inline constexpr double kAlpha = 0.1;
 
 /// CPI / quantile tracker: base learning rate. With the proportional rate (default) the step is
-/// kLearningRate x (score range over the last kLrWindow scores), so it is unitless; 0.05 moves
-/// the threshold by 0.05 x 0.9 of the recent range after a miss and 0.05 x 0.1 after a hit.
-inline constexpr double kLearningRate = 0.05;
+/// kLearningRate x (score range over the last kLrWindow scores), so it is unitless; 0.3 moves
+/// the threshold by 0.3 x 0.9 of the recent range after a miss and 0.3 x 0.1 after a hit.
+/// 0.3 (with kKI = 5) is the one parameter set that keeps every horizon within +/-0.02 of the
+/// target coverage on the ETH, HOTEL and ZARA1 scenes (docs/eth_ucy_calibration.md).
+inline constexpr double kLearningRate = 0.3;
 inline constexpr bool kProportionalLr = true;
 /// Window W (scores) of the proportional rate; 100 steps = 20 s at 5 Hz.
 inline constexpr int kLrWindow = 100;
@@ -30,7 +32,7 @@ inline constexpr int kLrWindow = 100;
 /// G_{k-1} reaches a_k = (pi/2) C_sat (k+1)/log(k+1) (>= 4.29 for every k >= 1).
 inline constexpr double kCSat = 1.0;
 /// CPI integrator gain K_I, metres (scales the tan-shaped correction of the threshold).
-inline constexpr double kKI = 0.5;
+inline constexpr double kKI = 5.0;
 /// Threshold issued before the first score of a horizon matures, metres (the reference starts at
 /// q_0 = 0). See docs/calibration.md for what it means for safety.
 inline constexpr double kInitialThreshold = 0.0;
