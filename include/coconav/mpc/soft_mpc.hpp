@@ -498,14 +498,23 @@ class SoftMpcObjective {
   static std::size_t index(MpcTerm t) noexcept { return static_cast<std::size_t>(t); }
 
   /// rho = sqrt(w) s softplus((m - d)/s), d = ||e||_eps - offset; accumulates rho^2, rho rho'.
+  /// Terms with z = (m - d)/s < kPenaltyCutoff are skipped: there softplus(z) < e^z < 2e-9, so
+  /// rho^2 < 4e-18 w s^2, far below any other term, and the exp/log1p are saved for the many
+  /// far-away pedestrians of a crowd.
   void add_penalty(PenaltySum& acc, const Vec2& e, double offset, double margin,
                    double sqrt_w) const noexcept {
+    constexpr double kPenaltyCutoff = -20.0;
     const double s = config_.penalty_softness_m;
     const double n = std::sqrt(e.squaredNorm() + detail::kNormEpsilonM * detail::kNormEpsilonM);
     const double z = (margin - (n - offset)) / s;
-    const double rho = sqrt_w * s * detail::softplus(z);
+    if (z < kPenaltyCutoff) return;
+    // softplus and sigmoid from one exponential of -|z|.
+    const double ez = std::exp(-std::abs(z));
+    const double softplus = (z > 0.0 ? z : 0.0) + std::log1p(ez);
+    const double sigmoid = z > 0.0 ? 1.0 / (1.0 + ez) : ez / (1.0 + ez);
+    const double rho = sqrt_w * s * softplus;
     acc.sum_sq += rho * rho;
-    acc.grad += rho * (-sqrt_w * detail::sigmoid(z)) * (e / n);
+    acc.grad += rho * (-sqrt_w * sigmoid) * (e / n);
   }
 
   void write_penalty(const PenaltySum& acc, int row, int tau, Eigen::Map<Eigen::VectorXd>& r,
