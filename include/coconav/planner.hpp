@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "coconav/certify/certifier.hpp"
@@ -35,6 +36,25 @@
 #include "coconav/scoring/forecast_archive.hpp"
 
 namespace coconav {
+
+namespace detail {
+
+template <class P, class = void>
+struct PredictorHorizon {
+  static constexpr bool kKnown = false;
+  static int get(const P&) noexcept { return 0; }
+};
+
+/// Predictors that expose `config().horizon` (e.g. ConstantVelocityPredictor) are checked
+/// against PlannerConfig::horizon at construction: a mismatch would fail every cycle.
+template <class P>
+struct PredictorHorizon<
+    P, std::void_t<decltype(static_cast<int>(std::declval<const P&>().config().horizon))>> {
+  static constexpr bool kKnown = true;
+  static int get(const P& p) noexcept { return static_cast<int>(p.config().horizon); }
+};
+
+}  // namespace detail
 
 /// Configuration of the whole pipeline. Sizes (horizon, capacities) are copied into every stage
 /// by the planner, so they are set here once; the stage configs carry the rest.
@@ -81,9 +101,18 @@ struct PlannerConfig {
                     "PlannerConfig::initial_radius_rate_mps", "must be finite and >= 0");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
                     "PlannerConfig::relevance_radius_m", "must be positive");
+    detail::require(score == JointScore::kStacked || score == JointScore::kMax,
+                    "PlannerConfig::score", "unknown joint score");
     calibrator.validate();
     certifier.validate();
     contingency.validate();
+    // The MPC as the planner builds it (horizon and geometry copied from here), so that
+    // validate() alone reports what the constructor would throw.
+    SoftMpcConfig m = mpc;
+    m.horizon = horizon;
+    m.robot_radius_m = certifier.robot_radius_m;
+    m.d_safe_m = certifier.d_safe_m;
+    m.validate();
   }
 };
 
@@ -114,6 +143,34 @@ struct StepFaults {
   bool any() const noexcept {
     return time_rejected || state_non_finite || observations_rejected > 0 || predictor_failed ||
            predictor_threw || forecast_incomplete || solver_unusable || deadline_exceeded;
+  }
+};
+
+/// Running count of StepFaults since construction or reset(): how often each fault degraded a
+/// cycle (for logs and soak tests; the ledger counts the B, N and modes they caused).
+struct FaultTally {
+  std::int64_t steps = 0;                  ///< cycles run
+  std::int64_t steps_with_fault = 0;       ///< cycles with StepFaults::any()
+  std::int64_t time_rejected = 0;          ///< cycles
+  std::int64_t state_non_finite = 0;       ///< cycles
+  std::int64_t observations_rejected = 0;  ///< observations (summed over cycles)
+  std::int64_t predictor_failed = 0;       ///< cycles
+  std::int64_t predictor_threw = 0;        ///< cycles
+  std::int64_t forecast_incomplete = 0;    ///< cycles
+  std::int64_t solver_unusable = 0;        ///< cycles
+  std::int64_t deadline_exceeded = 0;      ///< cycles
+
+  void add(const StepFaults& f) noexcept {
+    ++steps;
+    steps_with_fault += f.any() ? 1 : 0;
+    time_rejected += f.time_rejected ? 1 : 0;
+    state_non_finite += f.state_non_finite ? 1 : 0;
+    observations_rejected += f.observations_rejected;
+    predictor_failed += f.predictor_failed ? 1 : 0;
+    predictor_threw += f.predictor_threw ? 1 : 0;
+    forecast_incomplete += f.forecast_incomplete ? 1 : 0;
+    solver_unusable += f.solver_unusable ? 1 : 0;
+    deadline_exceeded += f.deadline_exceeded ? 1 : 0;
   }
 };
 
@@ -160,7 +217,7 @@ class CoCoNavPlanner {
   /// @throws ConfigError when the configuration is inconsistent.
   CoCoNavPlanner(const Dynamics& dynamics, Predictor predictor, const PlannerConfig& config)
       : dynamics_(dynamics),
-        predictor_(std::move(predictor)),
+        predictor_(checked(std::move(predictor), config)),
         config_(validated(config)),
         history_(TrackHistoryConfig{config.history_length, config.max_pedestrians}),
         archive_(make_archive_config(config)),
@@ -189,18 +246,21 @@ class CoCoNavPlanner {
     static const StaticObstacles kNoObstacles;
     const StaticObstacles& obstacles = in.obstacles ? *in.obstacles : kNoObstacles;
 
-    const bool time_ok = k_ == 0 || in.time_s > last_time_s_;
+    // A non-finite stamp is rejected even on the first call: accepting NaN or +inf would make
+    // every later stamp compare as "not increasing" and lock the planner in the brake.
+    const bool time_ok = std::isfinite(in.time_s) && (k_ == 0 || in.time_s > last_time_s_);
     const bool state_ok = in.state.allFinite();
     r.faults.time_rejected = !time_ok;
     r.faults.state_non_finite = !state_ok;
 
     // Lines 1-3: observe, evaluate the delayed scores, update the calibrators. A frame with a
     // bad time stamp or state is not used for calibration at all.
+    // V_k is judged on every frame, rejected or not (a non-finite state or pedestrian counts
+    // as a violation: its clearance cannot be shown to be safe).
+    r.violation = violation(p, config_.certifier.robot_radius_m, peds, config_.certifier.d_safe_m);
     bool b = false;
     if (time_ok && state_ok) {
       last_time_s_ = in.time_s;
-      r.violation =
-          violation(p, config_.certifier.robot_radius_m, peds, config_.certifier.d_safe_m);
       const TrackUpdateStatus ts = history_.update(k_, peds);
       r.faults.observations_rejected =
           ts.rejected_non_finite + ts.rejected_duplicate + ts.rejected_overflow;
@@ -209,11 +269,22 @@ class CoCoNavPlanner {
       b = r.faults.observations_rejected > 0 || ts.time_rejected;
       const ArchiveReport& ar = archive_.evaluate(k_, history_, p);
       b = b || ar.perception_exception();
+      // A certified action at k-1 whose forecast could not be archived leaves step k unscored:
+      // nothing else would charge a violation at k, so it is a perception exception.
+      b = b || (k_ > 0 && !ar.one_step_issued && !last_no_certified_);
       for (int tau = 1; tau <= config_.horizon; ++tau) {
         const HorizonScore& hs = ar.per_tau[static_cast<std::size_t>(tau - 1)];
         if (!hs.available) continue;
         const CalibrationUpdate u = calibrator_.update(tau, hs.score, hs.issued_q_raw);
-        if (tau == 1 && u.status == CalibrationStatus::kOk) r.miss_one_step = u.miss;
+        if (tau == 1) {
+          // A one-step score the calibrator refuses (non-finite after overflow) cannot show
+          // coverage: charged to B rather than silently counted as covered.
+          if (u.status == CalibrationStatus::kOk) {
+            r.miss_one_step = u.miss;
+          } else {
+            b = true;
+          }
+        }
       }
     } else {
       b = true;
@@ -242,10 +313,17 @@ class CoCoNavPlanner {
     // Lines 5-6: the relaxed planner proposes Z_nom (never trusted as safe).
     const Rollout* nominal = nullptr;
     if (forecast_ok) {
-      r.solver = nominal_.solve(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles);
+      // The smoothness term is anchored on the command actually applied last cycle, which
+      // is a contingency's or the brake's when the nominal was rejected.
+      r.solver = nominal_.solve(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles,
+                                u_prev_.data());
       r.faults.solver_unusable = !r.solver.usable;
       r.faults.deadline_exceeded = !(r.solver.solve_time_s <= config_.deadline_s);
-      if (r.solver.usable && !r.faults.deadline_exceeded) nominal = &nominal_.rollout();
+      // A rejected observation (NaN, duplicate, beyond capacity) is a pedestrian the forecast
+      // does not cover: the nominal, planned around an incomplete crowd, is not executed; the
+      // cycle ends in a certified contingency or the brake (and B_k = 1, above).
+      if (r.solver.usable && !r.faults.deadline_exceeded && r.faults.observations_rejected == 0)
+        nominal = &nominal_.rollout();
     }
 
     // Lines 7-17: verify and select. The contingency library is generated from the current
@@ -282,6 +360,7 @@ class CoCoNavPlanner {
     if (state_ok) safe_state_ = in.state;
     last_no_certified_ = r.no_certified_action;
     last_mode_ = r.mode;
+    faults_.add(r.faults);
     ++k_;
     r.cycle_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
@@ -296,6 +375,7 @@ class CoCoNavPlanner {
     ledger_ =
         SafetyLedger(LedgerConfig{alpha_of(config_.calibrator), c_sat_of(config_.calibrator)});
     forecast_.clear();
+    faults_ = FaultTally{};
     u_prev_.setZero();
     safe_state_.setZero();
     k_ = 0;
@@ -307,6 +387,8 @@ class CoCoNavPlanner {
   const PlannerConfig& config() const noexcept { return config_; }
   const Report& last_report() const noexcept { return report_; }
   const SafetyLedger& ledger() const noexcept { return ledger_; }
+  /// Faults counted since construction or reset().
+  const FaultTally& faults() const noexcept { return faults_; }
   const HorizonCalibrator& calibrator() const noexcept { return calibrator_; }
   const ForecastArchive& archive() const noexcept { return archive_; }
   const TrackHistory& tracks() const noexcept { return history_; }
@@ -322,6 +404,16 @@ class CoCoNavPlanner {
   static const PlannerConfig& validated(const PlannerConfig& c) {
     c.validate();
     return c;
+  }
+  // Runs before config_ is initialised (member order), so it validates the config first: a
+  // bad field is reported by name before the predictor's horizon is compared with it.
+  static Predictor checked(Predictor&& p, const PlannerConfig& c) {
+    c.validate();
+    if constexpr (detail::PredictorHorizon<Predictor>::kKnown) {
+      detail::require(detail::PredictorHorizon<Predictor>::get(p) == c.horizon,
+                      "PlannerConfig::horizon", "differs from the predictor's horizon");
+    }
+    return std::move(p);
   }
   static ArchiveConfig make_archive_config(const PlannerConfig& c) {
     ArchiveConfig a;
@@ -378,11 +470,14 @@ class CoCoNavPlanner {
       f.predictor_threw = true;
       ok = false;
     }
-    if (!ok) {
-      f.predictor_failed = true;
-      return false;
+    if (raw_forecast_.horizon() != config_.horizon ||
+        raw_forecast_.capacity() != config_.max_pedestrians) {
+      // The predictor replaced `out` (against the contract): restore the storage so that the
+      // next cycle starts from the right sizes (allocates, on this fault path only).
+      raw_forecast_ = Forecast(config_.horizon, config_.max_pedestrians);
+      ok = false;
     }
-    if (raw_forecast_.horizon() != config_.horizon) {
+    if (!ok) {
       f.predictor_failed = true;
       return false;
     }
@@ -394,7 +489,8 @@ class CoCoNavPlanner {
         f.forecast_incomplete = true;
         return false;
       }
-      const int dst = forecast_.add(raw_forecast_.id(src), raw_forecast_.radius(src));
+      // The body radius is the observed one: a predictor cannot shrink a pedestrian.
+      const int dst = forecast_.add(history_.id(i), history_.radius(i));
       if (dst < 0) {  // more relevant tracks than capacity: cannot certify against all
         f.forecast_incomplete = true;
         return false;
@@ -440,6 +536,7 @@ class CoCoNavPlanner {
   std::vector<double> q_raw_;
   std::vector<double> q_eff_;
   Report report_;
+  FaultTally faults_;
   Eigen::Matrix<double, kNu, 1> u_prev_ = Eigen::Matrix<double, kNu, 1>::Zero();
   Eigen::Matrix<double, kNx, 1> safe_state_ = Eigen::Matrix<double, kNx, 1>::Zero();
   std::int64_t k_ = 0;
