@@ -15,6 +15,13 @@ set(_inc "${PROJECT_SOURCE_DIR}/include")
 file(GLOB_RECURSE _headers CONFIGURE_DEPENDS RELATIVE "${_inc}" "${_inc}/coconav/*.hpp")
 list(SORT _headers)
 
+# The classification reads the headers' includes, so CMake re-runs (about a second) whenever a
+# header changes; a stale classification would put a header that just started to include mpc/
+# into the Ceres-free group.
+foreach(h IN LISTS _headers)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_inc}/${h}")
+endforeach()
+
 # Direct coconav includes of each header.
 foreach(h IN LISTS _headers)
   string(MAKE_C_IDENTIFIER "${h}" _id)
@@ -91,8 +98,7 @@ if(_mpc_tus)
 endif()
 
 # Poisoned copy of the Ceres include tree (same file names, each an #error) for the core TUs.
-# The classification above is redone when the header list changes (CONFIGURE_DEPENDS), not when
-# a header's includes change; then the #error asks for a re-run of cmake.
+# Should a header change during a build, the #error asks for a re-run of cmake.
 set(_poison "${CMAKE_CURRENT_BINARY_DIR}/poison")
 if(TARGET Ceres::ceres)
   get_target_property(_ceres_dirs Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
