@@ -13,6 +13,9 @@
 #   format   scripts/ci_format.sh                   (clang-format-14)
 #   tidy     scripts/ci_tidy.sh                     (clang-tidy-14)
 #   doxygen  scripts/ci_doxygen.sh                  (API reference, no warnings)
+#   config-docs  scripts/gen_config_docs.py --check (docs/configuration.md matches the headers)
+#   fuzz     scripts/ci_fuzz.sh                     (libFuzzer targets, bounded time each)
+#   valgrind scripts/ci_valgrind.sh                 (memcheck of the quickstart)
 # Usage: scripts/ci_all.sh [step ...]      (default: all steps, in the order above)
 #        COCONAV_CI_KEEP_GOING=1 scripts/ci_all.sh   runs every step and fails at the end
 #        COCONAV_CI_BUILD_ROOT=<dir>  puts the build trees (test-cxx17, test-cxx20, asan, tidy,
@@ -20,7 +23,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 
-all_steps=(test17 test20 asan install copy-in format tidy doxygen)
+all_steps=(test17 test20 asan install copy-in format tidy doxygen config-docs fuzz valgrind)
 steps=("$@")
 [ ${#steps[@]} -gt 0 ] || steps=("${all_steps[@]}")
 for s in "${steps[@]}"; do
@@ -54,6 +57,9 @@ run_step() {
     format) scripts/ci_format.sh ;;
     tidy) COCONAV_TIDY_BUILD_DIR="$root/tidy" scripts/ci_tidy.sh ;;
     doxygen) COCONAV_DOCS_DIR="$root/docs" scripts/ci_doxygen.sh ;;
+    config-docs) /usr/bin/python3 scripts/gen_config_docs.py --check ;;
+    fuzz) scripts/ci_fuzz.sh ;;
+    valgrind) scripts/ci_valgrind.sh ;;
   esac
 }
 
