@@ -43,7 +43,13 @@ root="${COCONAV_CI_BUILD_ROOT:-build}"
 run_step() {
   case "$1" in
     test17) COCONAV_BUILD_DIR="$root/test-cxx17" scripts/test.sh ;;
-    test20) COCONAV_BUILD_DIR="$root/test-cxx20" COCONAV_CXX_STANDARD=20 scripts/test.sh ;;
+    test20)
+      # The unit tests again as C++20 (concepts checked); examples and benchmarks are already
+      # built and run as C++17 by test17.
+      COCONAV_BUILD_DIR="$root/test-cxx20" COCONAV_CXX_STANDARD=20 \
+        COCONAV_CMAKE_ARGS="-DCOCONAV_BUILD_EXAMPLES=OFF -DCOCONAV_BUILD_BENCHMARKS=OFF ${COCONAV_CMAKE_ARGS:-}" \
+        scripts/test.sh
+      ;;
     asan)
       asan_guard || return 1
       ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:abort_on_error=0}" \

@@ -28,6 +28,9 @@ if(COCONAV_WITH_CERES)
   if(COCONAV_MPC_TEST_SOURCES)
     coconav_add_test_exe(coconav_mpc_tests ${COCONAV_MPC_TEST_SOURCES})
     target_link_libraries(coconav_mpc_tests PRIVATE CoCoNav::coconav GTest::gtest_main)
+    # Ceres and Eigen headers dominate the compile time of every test file here.
+    target_precompile_headers(coconav_mpc_tests PRIVATE <ceres/ceres.h> <ceres/tiny_solver.h>
+                              <Eigen/Core> <gtest/gtest.h> <vector>)
   endif()
 endif()
 
