@@ -29,7 +29,7 @@ option(COCONAV_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(COCONAV_WITH_CERES "Provide CoCoNav::mpc (needs Ceres)" ON)
 option(COCONAV_WERROR "Treat warnings as errors on CoCoNav's own targets" ${COCONAV_IS_TOP_LEVEL})
 option(COCONAV_SANITIZE "Build CoCoNav's own targets with address+undefined sanitizers" OFF)
-option(COCONAV_INSTALL "Generate the install target" ON)
+option(COCONAV_INSTALL "Generate the install target" ${COCONAV_IS_TOP_LEVEL})
 set(COCONAV_CXX_STANDARD 17 CACHE STRING "C++ standard for CoCoNav's own tests and examples (17 or 20)")
 
 include(GNUInstallDirs)

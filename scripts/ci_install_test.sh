@@ -77,4 +77,14 @@ for std in 17 20; do
   cmake --build "$dir" -j "$jobs" >"$dir.build.log" || { cat "$dir.build.log"; exit 1; }
   "$dir/coconav_subdir_consumer" | sed 's/^/   /'
 done
+# A vendoring project that re-exports CoCoNav opts in to its install rules.
+dir="$work/subdir-install"
+echo "== add_subdirectory consumer with -DCOCONAV_INSTALL=ON"
+cmake -S tests/consumer_subdir -B "$dir" -DCMAKE_BUILD_TYPE=Release -DCOCONAV_SOURCE_DIR="$repo" \
+  -DCOCONAV_INSTALL=ON -DCMAKE_INSTALL_PREFIX="$work/prefix-subdir" >"$dir.configure.log" ||
+  { cat "$dir.configure.log"; exit 1; }
+cmake --install "$dir" >"$dir.install.log" || { cat "$dir.install.log"; exit 1; }
+ls "$work"/prefix-subdir/lib*/cmake/CoCoNav/CoCoNavConfig.cmake >/dev/null ||
+  { echo "COCONAV_INSTALL=ON under add_subdirectory installed no CMake package" >&2; exit 1; }
+echo "   CMake package installed from the vendored tree"
 echo "install test: OK"

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 # A downstream project that vendors CoCoNav with add_subdirectory. Checks that CoCoNav's tests,
-# examples, benchmarks and -Werror are off when it is not the top-level project, that every
-# option it adds is prefixed COCONAV_, and that a consumer builds against the alias targets.
+# examples, benchmarks, -Werror and install rules are off when it is not the top-level project
+# (unless the consumer asks for them), that every option it adds is prefixed COCONAV_, and that a
+# consumer builds against the alias targets.
 # Usage: cmake -S tests/consumer_subdir -B <dir> [-DCOCONAV_SOURCE_DIR=<repo>]
 cmake_minimum_required(VERSION 3.16)
 project(CoCoNavSubdirConsumer LANGUAGES CXX)
@@ -15,6 +16,12 @@ endif()
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
+# COCONAV_INSTALL defaults to OFF here; a consumer that re-exports CoCoNav passes
+# -DCOCONAV_INSTALL=ON (scripts/ci_install_test.sh checks that path too).
+set(_install_requested OFF)
+if(DEFINED COCONAV_INSTALL AND COCONAV_INSTALL)
+  set(_install_requested ON)
+endif()
 get_cmake_property(_cache_before CACHE_VARIABLES)
 add_subdirectory(${COCONAV_SOURCE_DIR} coconav)
 get_cmake_property(_cache_after CACHE_VARIABLES)
@@ -31,6 +38,14 @@ foreach(opt COCONAV_BUILD_TESTS COCONAV_BUILD_EXAMPLES COCONAV_BUILD_BENCHMARKS
     message(FATAL_ERROR "${opt} must default to OFF when CoCoNav is not the top-level project")
   endif()
 endforeach()
+if(NOT DEFINED COCONAV_INSTALL)
+  message(FATAL_ERROR
+    "CoCoNav no longer defines the option COCONAV_INSTALL (update docs/packaging.md)")
+endif()
+if(COCONAV_INSTALL AND NOT _install_requested)
+  message(FATAL_ERROR
+    "COCONAV_INSTALL must default to OFF when CoCoNav is not the top-level project")
+endif()
 if(TARGET coconav_core_tests OR TARGET coconav_mpc_tests OR TARGET coconav_bench)
   message(FATAL_ERROR "CoCoNav created test or benchmark targets inside a consumer build")
 endif()
