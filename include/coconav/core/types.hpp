@@ -120,8 +120,8 @@ struct StaticObstacles {
 ///
 /// Sized once by `resize()`; every later write reuses the storage.
 struct Rollout {
-  Eigen::MatrixXd states;     ///< state_size x (H+1), column tau is x_{k+tau|k}
-  Eigen::MatrixXd controls;   ///< control_size x H, column tau is u_{k+tau|k}
+  Eigen::MatrixXd states;       ///< state_size x (H+1), column tau is x_{k+tau|k}
+  Eigen::MatrixXd controls;     ///< control_size x H, column tau is u_{k+tau|k}
   std::vector<Vec2> positions;  ///< H+1 entries, positions[tau] = p_{k+tau|k}, metres
 
   /// Allocates storage for horizon `horizon` (call at configuration time only).

@@ -310,7 +310,7 @@ inline std::string runs_to_csv(const std::vector<RunSummary>& runs) {
   return o.str();
 }
 
-/// File stem of an episode's trace files: <scenario>_p<peds>_<method>[_shift]_s<seed>.
+/// File stem of an episode's trace files: `<scenario>_p<peds>_<method>[_shift]_s<seed>`.
 inline std::string trace_stem(const EpisodeResult& e) {
   std::string sc = e.scenario;
   std::replace(sc.begin(), sc.end(), ':', '-');
@@ -318,9 +318,9 @@ inline std::string trace_stem(const EpisodeResult& e) {
          std::to_string(e.seed);
 }
 
-/// Writes <dir>/<stem>_steps.csv (robot, command, mode, q_eff/score/issued per tau),
-/// <stem>_peds.csv (step,id,x,y,radius), <stem>_pred.csv (step,id,tau,x,y) when predictions
-/// were recorded, and <stem>_meta.json (start, goal, radii, obstacles, outcome).
+/// Writes `<dir>/<stem>_steps.csv` (robot, command, mode, q_eff/score/issued per tau),
+/// `<stem>_peds.csv` (step,id,x,y,radius), `<stem>_pred.csv` (step,id,tau,x,y) when predictions
+/// were recorded, and `<stem>_meta.json` (start, goal, radii, obstacles, outcome).
 inline void write_trace_files(const std::string& dir, const EpisodeResult& e) {
   const std::string stem = dir + "/" + trace_stem(e);
   const EpisodeTrace& t = e.trace;
