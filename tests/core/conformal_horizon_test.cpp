@@ -81,7 +81,9 @@ TEST(HorizonCalibrator, ValidatesConfiguration) {
 }
 
 TEST(HorizonCalibrator, HorizonsAreIndependent) {
-  HorizonCalibrator h(3, cpi_config(0.0));
+  CalibratorConfig config = cpi_config(0.0);
+  config.cpi.learning_rate = 0.05;  // pinned (not the default) so the number below stays fixed
+  HorizonCalibrator h(3, config);
   // A miss at horizon 2: P_1 = 0 + 0.05 * 0.9 (eta_0 = learning_rate) = 0.045; others untouched.
   const CalibrationUpdate u = h.update(2, 1.0, 0.0);
   EXPECT_TRUE(u.ok());

@@ -5,6 +5,7 @@
 /// A calibrator whose method (CPI, quantile tracker or ACI) is chosen at run time.
 
 #include <cstdint>
+#include <limits>
 #include <variant>
 
 #include "coconav/conformal/aci.hpp"
@@ -64,30 +65,32 @@ class Calibrator {
   CalibratorMethod method() const noexcept { return method_; }
 
   double q_raw() const noexcept {
-    return std::visit([](const auto& c) { return c.q_raw(); }, impl_);
+    return dispatch(impl_, kInf, [](const auto& c) { return c.q_raw(); });
   }
   /// max(0, q_raw()), paper Eq. "compact_effective_q".
   double q_eff() const noexcept {
-    return std::visit([](const auto& c) { return c.q_eff(); }, impl_);
+    return dispatch(impl_, kInf, [](const auto& c) { return c.q_eff(); });
   }
   std::int64_t steps() const noexcept {
-    return std::visit([](const auto& c) { return c.steps(); }, impl_);
+    return dispatch(impl_, std::int64_t{0}, [](const auto& c) { return c.steps(); });
   }
   std::int64_t misses() const noexcept {
-    return std::visit([](const auto& c) { return c.misses(); }, impl_);
+    return dispatch(impl_, std::int64_t{0}, [](const auto& c) { return c.misses(); });
   }
 
   /// Consumes s_k judged against the threshold stored with its forecast (see
   /// ConformalPI::update).
   CalibrationUpdate update(double score, double issued_q_raw) noexcept {
-    return std::visit([&](auto& c) { return c.update(score, issued_q_raw); }, impl_);
+    return dispatch(impl_, rejected(), [&](auto& c) { return c.update(score, issued_q_raw); });
   }
   /// The tau = 1 form, judged against q_raw().
   CalibrationUpdate update(double score) noexcept {
-    return std::visit([&](auto& c) { return c.update(score); }, impl_);
+    return dispatch(impl_, rejected(), [&](auto& c) { return c.update(score); });
   }
   void reset() noexcept {
-    std::visit([](auto& c) { c.reset(); }, impl_);
+    if (auto* c = std::get_if<ConformalPI>(&impl_)) c->reset();
+    if (auto* c = std::get_if<QuantileTracker>(&impl_)) c->reset();
+    if (auto* c = std::get_if<AdaptiveConformal>(&impl_)) c->reset();
   }
 
   /// The underlying method object, or nullptr when another method is selected (diagnostics).
@@ -99,6 +102,28 @@ class Calibrator {
 
  private:
   using Impl = std::variant<ConformalPI, QuantileTracker, AdaptiveConformal>;
+
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+
+  /// Calls f on the method held by `impl` (std::get_if instead of std::visit, which may throw
+  /// std::bad_variant_access and so cannot back a noexcept member). `impl` always holds a method
+  /// except after a copy assignment that threw (valueless_by_exception); then `fallback` is
+  /// returned: +inf thresholds (certify nothing), zero counters, every update rejected.
+  template <class V, class R, class F>
+  static R dispatch(V& impl, R fallback, F&& f) noexcept {
+    if (auto* c = std::get_if<ConformalPI>(&impl)) return f(*c);
+    if (auto* c = std::get_if<QuantileTracker>(&impl)) return f(*c);
+    if (auto* c = std::get_if<AdaptiveConformal>(&impl)) return f(*c);
+    return fallback;
+  }
+
+  /// The answer of a valueless calibrator to an update: rejected, state untouched, +inf.
+  static CalibrationUpdate rejected() noexcept {
+    CalibrationUpdate out;
+    out.status = CalibrationStatus::kRejectedBadThreshold;
+    out.q_raw = kInf;
+    return out;
+  }
 
   static Impl make(const CalibratorConfig& config) {
     switch (config.method) {

@@ -146,9 +146,10 @@ class ConformalPI {
     const double alpha = config_.alpha;
 
     double eta = config_.learning_rate;
-    if (config_.proportional_lr && steps_ > 0)
+    if (config_.proportional_lr && steps_ > 0) {
       eta = detail::clamp_finite(config_.learning_rate *
                                  window_.range(static_cast<std::size_t>(config_.lr_window)));
+    }
     const double grad = miss ? -(1.0 - alpha) : alpha;
     const double p_next = detail::clamp_finite(p_ - eta * grad);
     const double integrator_arg =

@@ -65,7 +65,7 @@ class TrackHistory {
   /// @throws ConfigError when `config` is invalid.
   explicit TrackHistory(const TrackHistoryConfig& config) : config_(config) {
     config_.validate();
-    const auto slots = static_cast<std::size_t>(2 * config_.max_tracks);
+    const std::size_t slots = 2 * static_cast<std::size_t>(config_.max_tracks);
     slot_id_.assign(slots, 0);
     slot_radius_.assign(slots, 0.0);
     slot_since_.assign(slots, 0);

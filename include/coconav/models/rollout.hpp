@@ -31,9 +31,10 @@ bool rollout(const D& dyn, const double* x0, const double* controls, Rollout& ou
     dyn.template step<double>(out.states.col(t).data(), out.controls.col(t).data(),
                               out.states.col(t + 1).data());
   }
-  for (int t = 0; t <= horizon; ++t)
+  for (int t = 0; t <= horizon; ++t) {
     out.positions[static_cast<std::size_t>(t)] =
         dyn.template position<double>(out.states.col(t).data());
+  }
   return true;
 }
 
