@@ -14,8 +14,12 @@
 #include <string>
 #include <vector>
 
+#include "coconav/eval/acp_mpc.hpp"
+#include "coconav/eval/coconav_planners.hpp"
 #include "coconav/eval/goal_seeking.hpp"
+#include "coconav/eval/mppi.hpp"
 #include "coconav/eval/planner_interface.hpp"
+#include "coconav/eval/st_planner.hpp"
 
 namespace coconav::eval {
 
@@ -51,8 +55,45 @@ inline const std::vector<MethodEntry>& method_registry() {
                    return std::make_unique<GoalSeekingPlanner>(c);
                  },
                  true});
-    // Methods are added here, one line each, e.g.
-    // r.push_back({"mppi", [](const MethodOptions& o) { return make_mppi_planner(o); }, false});
+    // Baselines (paper Table I order), then CoCoNav and its ablations.
+    r.push_back({"st-planner",
+                 [](const MethodOptions& o) -> std::unique_ptr<Planner> {
+                   StPlannerAdapterConfig c;
+                   c.history_length = o.history_length;
+                   c.max_tracks = o.max_pedestrians;
+                   return std::make_unique<StPlanner>(c);
+                 },
+                 false});
+    r.push_back({"mppi",
+                 [](const MethodOptions& o) -> std::unique_ptr<Planner> {
+                   MppiPlannerConfig c;
+                   c.history_length = o.history_length;
+                   c.max_tracks = o.max_pedestrians;
+                   return std::make_unique<MppiPlanner>(c);
+                 },
+                 false});
+    r.push_back({"acp-mpc",
+                 [](const MethodOptions& o) -> std::unique_ptr<Planner> {
+                   AcpMpcPlannerConfig c;
+                   c.history_length = o.history_length;
+                   c.max_tracks = o.max_pedestrians;
+                   return std::make_unique<AcpMpcPlanner>(c);
+                 },
+                 false});
+    const auto coconav_entry = [](CoCoNavVariant v, bool reference) {
+      return MethodEntry{to_string(v),
+                         [v](const MethodOptions& o) -> std::unique_ptr<Planner> {
+                           return std::make_unique<CoCoNavEvalPlanner>(coconav_variant_config(
+                               v, o.horizon, o.history_length, o.max_pedestrians, o.robot_radius_m,
+                               o.desired_speed_mps));
+                         },
+                         reference};
+    };
+    r.push_back(coconav_entry(CoCoNavVariant::kCoCoNav, false));
+    r.push_back(coconav_entry(CoCoNavVariant::kSoftOnly, false));
+    r.push_back(coconav_entry(CoCoNavVariant::kQuasiHard, false));
+    r.push_back(coconav_entry(CoCoNavVariant::kPControlMpc, false));
+    r.push_back(coconav_entry(CoCoNavVariant::kAciMpc, false));
     return r;
   }();
   return registry;
