@@ -55,10 +55,13 @@ def pct(x):
 def calibration_errors(fig_dir, method):
     errs = {h: [] for h in HORIZONS}
     inf = {h: 0 for h in HORIZONS}
-    for path in glob.glob(os.path.join(fig_dir, "*_%s_s*_steps.csv" % method)):
-        # The stem is <scenario>_p<peds>_<method>_s<seed>; guard against prefix collisions.
+    for path in glob.glob(os.path.join(fig_dir, "*_%s_*steps.csv" % method)):
+        # The stem is <scenario>_p<peds>_<method>[_shift]_s<seed>; match the method exactly.
         stem = os.path.basename(path)[: -len("_steps.csv")]
-        if stem.rsplit("_s", 1)[0].split("_", 2)[-1] != method:
+        head = stem.rsplit("_s", 1)[0]
+        if head.endswith("_shift"):
+            head = head[: -len("_shift")]
+        if head.split("_", 2)[-1] != method:
             continue
         with open(path) as f:
             for row in csv.DictReader(f):
