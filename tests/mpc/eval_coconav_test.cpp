@@ -1,0 +1,199 @@
+// SPDX-License-Identifier: MIT
+// CoCoNav behind the evaluation interface (eval/coconav_planners.hpp) and the method registry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coconav/eval/coconav_planners.hpp"
+#include "coconav/eval/methods.hpp"
+#include "coconav/eval/runner.hpp"
+#include "coconav/eval/scenarios.hpp"
+
+namespace {
+
+using coconav::eval::CoCoNavEvalConfig;
+using coconav::eval::CoCoNavEvalPlanner;
+using coconav::eval::CoCoNavVariant;
+using coconav::eval::EpisodeOptions;
+using coconav::eval::EpisodeResult;
+using coconav::eval::FlowKind;
+using coconav::eval::PlanMode;
+using coconav::eval::ScenarioConfig;
+
+CoCoNavEvalConfig variant(CoCoNavVariant v) {
+  return coconav::eval::coconav_variant_config(v, 12, 8, 64, 0.35, 0.6);
+}
+
+EpisodeResult run(CoCoNavVariant v, FlowKind flow, int peds, std::uint64_t seed, double limit_s) {
+  ScenarioConfig sc;
+  sc.flow = flow;
+  sc.num_pedestrians = peds;
+  EpisodeOptions eo;
+  eo.time_limit_s = limit_s;
+  CoCoNavEvalPlanner planner(variant(v));
+  return coconav::eval::run_episode(sc, seed, planner, eo);
+}
+
+coconav::eval::EpisodeContext context() {
+  coconav::eval::EpisodeContext c;
+  c.seed = 3;
+  c.goal = coconav::Vec2(0.0, 8.0);
+  c.start = coconav::eval::RobotState{0.0, 0.0, 1.5707963267948966, 0.0, 0.0};
+  return c;
+}
+
+TEST(EvalCoCoNav, VariantConfigs) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const CoCoNavEvalConfig c = variant(CoCoNavVariant::kCoCoNav);
+  EXPECT_EQ(c.name, "coconav");
+  EXPECT_TRUE(c.planner.verify);
+  EXPECT_EQ(c.planner.score, coconav::JointScore::kStacked);
+  EXPECT_EQ(c.planner.calibrator.method, coconav::CalibratorMethod::kCpi);
+  // Iteration-limited only: no soft budget, no hard deadline.
+  EXPECT_EQ(c.planner.mpc.time_budget_s, inf);
+  EXPECT_EQ(c.planner.deadline_s, inf);
+  EXPECT_FALSE(variant(CoCoNavVariant::kSoftOnly).planner.verify);
+  const CoCoNavEvalConfig q = variant(CoCoNavVariant::kQuasiHard);
+  EXPECT_FALSE(q.planner.verify);
+  EXPECT_DOUBLE_EQ(q.planner.mpc.weights.pedestrian, 1000.0 * c.planner.mpc.weights.pedestrian);
+  EXPECT_DOUBLE_EQ(q.planner.mpc.weights.obstacle, 1000.0 * c.planner.mpc.weights.obstacle);
+  EXPECT_EQ(variant(CoCoNavVariant::kPControlMpc).planner.calibrator.method,
+            coconav::CalibratorMethod::kQuantileTracker);
+  EXPECT_EQ(variant(CoCoNavVariant::kAciMpc).planner.calibrator.method,
+            coconav::CalibratorMethod::kAci);
+  EXPECT_TRUE(variant(CoCoNavVariant::kAciMpc).planner.verify);
+  CoCoNavEvalConfig bad = c;
+  bad.desired_speed_mps = -1.0;
+  EXPECT_THROW(CoCoNavEvalPlanner{bad}, coconav::ConfigError);
+}
+
+TEST(EvalCoCoNav, RegistryHasAllEightMethods) {
+  const std::vector<std::string> expected = {"st-planner", "mppi",       "acp-mpc",      "coconav",
+                                             "soft-only",  "quasi-hard", "pcontrol-mpc", "aci-mpc"};
+  EXPECT_EQ(coconav::eval::method_names(false), expected);
+  EXPECT_TRUE(coconav::eval::is_method("straight"));
+}
+
+TEST(EvalCoCoNav, EveryMethodConstructsAndPlansOneStep) {
+  const coconav::eval::MethodOptions options;
+  const std::vector<coconav::PedestrianObservation> peds = {{1, coconav::Vec2(1.5, 4.0), 0.25},
+                                                            {2, coconav::Vec2(-2.0, 6.0), 0.25}};
+  const coconav::StaticObstacles obstacles;
+  for (const std::string& name : coconav::eval::method_names(true)) {
+    SCOPED_TRACE(name);
+    std::unique_ptr<coconav::eval::Planner> p = coconav::eval::make_planner(name, options);
+    ASSERT_NE(p, nullptr);
+    EXPECT_EQ(p->name(), name);
+    coconav::eval::EpisodeContext ctx = context();
+    ctx.obstacles = &obstacles;
+    p->reset(ctx);
+    coconav::eval::PlanningInput in;
+    in.robot = ctx.start;
+    in.goal = ctx.goal;
+    in.pedestrians = &peds;
+    in.obstacles = &obstacles;
+    const coconav::eval::PlanningOutput out = p->plan(in);
+    EXPECT_TRUE(std::isfinite(out.v_cmd));
+    EXPECT_TRUE(std::isfinite(out.omega_cmd));
+  }
+  EXPECT_THROW(coconav::eval::make_planner("no-such-method", options), std::invalid_argument);
+}
+
+TEST(EvalCoCoNav, OutputsDiagnostics) {
+  CoCoNavEvalPlanner p(variant(CoCoNavVariant::kCoCoNav));
+  const coconav::StaticObstacles obstacles;
+  coconav::eval::EpisodeContext ctx = context();
+  ctx.obstacles = &obstacles;
+  // Before reset(): brake with N = B = 1, never throw.
+  coconav::eval::PlanningInput in;
+  const coconav::eval::PlanningOutput pre = p.plan(in);
+  EXPECT_EQ(pre.mode, PlanMode::kBraking);
+  EXPECT_TRUE(pre.no_certified_action);
+  EXPECT_FALSE(p.ledger().has_value());
+  p.reset(ctx);
+  std::vector<coconav::PedestrianObservation> peds = {{7, coconav::Vec2(0.5, 3.0), 0.25}};
+  in.robot = ctx.start;
+  in.goal = ctx.goal;
+  in.pedestrians = &peds;
+  in.obstacles = &obstacles;
+  for (int k = 0; k < 3; ++k) {
+    in.step = k;
+    in.time_s = 0.2 * k;
+    peds[0].position.x() += 0.2;  // walks +x at 1 m/s
+    const coconav::eval::PlanningOutput out = p.plan(in);
+    ASSERT_EQ(out.calibration.q_eff.size(), 12u);
+    ASSERT_EQ(out.calibration.score.size(), 12u);
+    ASSERT_EQ(out.calibration.issued_q_raw.size(), 12u);
+    EXPECT_EQ(out.q_eff, out.calibration.q_eff);
+    // Prior radius 0.3 m/s * tau * 0.2 s before the first score of tau matures (initial rate).
+    EXPECT_NEAR(out.calibration.q_eff[11], 0.3 * 12 * 0.2, 1e-12);
+    // The delayed score of horizon tau exists from step tau on: tau = 1 at k >= 1 only.
+    EXPECT_EQ(std::isnan(out.calibration.score[0]), k == 0);
+    EXPECT_TRUE(std::isnan(out.calibration.score[11]));
+    ASSERT_EQ(out.predictions.size(), 1u);  // the one pedestrian, within 5 m (about 3 m)
+    EXPECT_EQ(out.predictions[0].id, 7);
+    EXPECT_EQ(out.predictions[0].positions.size(), 12u);
+    EXPECT_EQ(out.planned_path.size(), 13u);  // H + 1 positions of Z_sel
+  }
+}
+
+TEST(EvalCoCoNav, EpisodeIsDeterministic) {
+  const EpisodeResult a = run(CoCoNavVariant::kCoCoNav, FlowKind::kIntersecting, 4, 11, 15.0);
+  const EpisodeResult b = run(CoCoNavVariant::kCoCoNav, FlowKind::kIntersecting, 4, 11, 15.0);
+  ASSERT_GT(a.steps, 10);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.success, b.success);
+  EXPECT_EQ(a.path_length_m, b.path_length_m);  // bit-identical, not approximately
+  EXPECT_EQ(a.min_clearance_m, b.min_clearance_m);
+  for (int m = 0; m < 4; ++m) EXPECT_EQ(a.mode_counts[m], b.mode_counts[m]);
+  EXPECT_EQ(a.no_cert_steps, b.no_cert_steps);
+  ASSERT_TRUE(a.ledger.has_value() && b.ledger.has_value());
+  EXPECT_EQ(a.ledger->violation_rate, b.ledger->violation_rate);
+  EXPECT_GT(a.path_length_m, 0.5);  // it moved
+}
+
+TEST(EvalCoCoNav, SoftOnlyNeverReportsVerification) {
+  const EpisodeResult s = run(CoCoNavVariant::kSoftOnly, FlowKind::kOpposing, 8, 5, 20.0);
+  ASSERT_GT(s.steps, 0);
+  // Verification off: the nominal is executed at every step (the solver never fails here).
+  EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kNominal)], s.steps);
+  EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kContingency)], 0);
+  EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kBraking)], 0);
+  // The same crowd with verification on does fall back (so the check above can fail).
+  const EpisodeResult c = run(CoCoNavVariant::kCoCoNav, FlowKind::kOpposing, 8, 5, 20.0);
+  EXPECT_GT(c.mode_counts[static_cast<int>(PlanMode::kContingency)] +
+                c.mode_counts[static_cast<int>(PlanMode::kBraking)],
+            0);
+}
+
+TEST(EvalCoCoNav, LedgerSummaryIsConsistent) {
+  for (const CoCoNavVariant v :
+       {CoCoNavVariant::kCoCoNav, CoCoNavVariant::kPControlMpc, CoCoNavVariant::kAciMpc}) {
+    SCOPED_TRACE(coconav::eval::to_string(v));
+    const EpisodeResult r = run(v, FlowKind::kUnstructured, 8, 2, 20.0);
+    ASSERT_TRUE(r.ledger.has_value());
+    const coconav::eval::LedgerSummary& l = *r.ledger;
+    // The ledger pairs V_{k}, e_k, B_k with N_{k-1}: one entry per step after the first.
+    EXPECT_EQ(l.steps, r.steps - 1);
+    EXPECT_EQ(l.nominal + l.contingency + l.braking, l.steps);
+    EXPECT_GE(l.violation_rate, 0.0);
+    EXPECT_LE(l.violation_rate, 1.0);
+    // Theorem 1 pathwise: V <= e + B + N on every step, hence on the means.
+    EXPECT_EQ(l.pathwise_failures, 0);
+    EXPECT_LE(l.violation_rate, l.miss_rate + l.exception_rate + 1e-12);
+    if (v == CoCoNavVariant::kCoCoNav) {
+      // CPI: bound = delta + r_T + mean(B + N), with delta = 0.1, and it holds here.
+      EXPECT_TRUE(std::isfinite(l.bound));
+      EXPECT_NEAR(l.bound, 0.1 + l.r_T + l.exception_rate, 1e-12);
+      EXPECT_LE(l.violation_rate, l.bound);
+    } else {
+      EXPECT_FALSE(std::isfinite(l.bound));  // no Proposition 1 for the other calibrators
+    }
+  }
+}
+
+}  // namespace
