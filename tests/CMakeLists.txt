@@ -40,6 +40,9 @@ add_subdirectory(headers)
 # Tests that run the command-line apps.
 include(${CMAKE_CURRENT_SOURCE_DIR}/apps.cmake)
 
+# The numbered tutorial examples, each checking its own result.
+include(${CMAKE_CURRENT_SOURCE_DIR}/examples.cmake)
+
 # Allocation counting replaces the global operator new, which the sanitizers also replace.
 if(NOT COCONAV_SANITIZE)
   add_subdirectory(alloc)
