@@ -170,8 +170,9 @@ struct AcpMpcConfig {
       require(std::isfinite(w), "AcpMpcConfig::omega_values", "must be finite");
     require(hold_steps >= 1 && horizon % hold_steps == 0, "AcpMpcConfig::hold_steps",
             "must be >= 1 and divide horizon");
+    const int blocks = horizon / std::max(hold_steps, 1);  // exact: hold_steps divides horizon
     require(std::pow(static_cast<double>(v_values.size() * omega_values.size()),
-                     static_cast<double>(horizon / std::max(hold_steps, 1))) <= 1.0e5,
+                     static_cast<double>(blocks)) <= 1.0e5,
             "AcpMpcConfig::hold_steps", "lattice larger than 1e5 paths");
     require(std::isfinite(stage_weight) && stage_weight >= 0.0, "AcpMpcConfig::stage_weight",
             "must be finite and >= 0");
@@ -463,9 +464,10 @@ class AcpMpcPlanner final : public Planner {
   void build_aci(int horizon, double dt_s) {
     aci_.clear();
     aci_.reserve(static_cast<std::size_t>(horizon));
-    for (int tau = 1; tau <= horizon; ++tau)
+    for (int tau = 1; tau <= horizon; ++tau) {
       aci_.emplace_back(config_.aci,
                         config_.aci.max_pedestrian_speed_mps * static_cast<double>(tau) * dt_s);
+    }
     radii_.assign(static_cast<std::size_t>(horizon), 0.0);
   }
 

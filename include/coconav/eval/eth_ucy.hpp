@@ -64,9 +64,10 @@ inline EthUcyScene parse_eth_ucy(std::istream& in, double frame_step = 0.0,
     std::istringstream ls(line);
     double f = 0, p = 0, x = 0, y = 0;
     std::string extra;
-    if (!(ls >> f >> p >> x >> y) || (ls >> extra))
+    if (!(ls >> f >> p >> x >> y) || (ls >> extra)) {
       throw std::runtime_error("line " + std::to_string(line_no) +
                                ": expected 4 numbers `frame ped x y`");
+    }
     if (!std::isfinite(f) || !std::isfinite(p) || !std::isfinite(x) || !std::isfinite(y))
       throw std::runtime_error("line " + std::to_string(line_no) + ": non-finite value");
     if (p != std::round(p))

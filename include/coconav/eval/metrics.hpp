@@ -101,7 +101,7 @@ struct EpisodeResult {
 /// Per-episode metric accumulator, fed by the runner (or by a test with a hand-made trace).
 class EpisodeMetrics {
  public:
-  EpisodeMetrics(double robot_radius_m, const ProxemicBands& bands = ProxemicBands{})
+  explicit EpisodeMetrics(double robot_radius_m, const ProxemicBands& bands = ProxemicBands{})
       : robot_radius_m_(robot_radius_m), bands_(bands) {}
 
   /// One simulation sub-step: the robot at `p` among `peds` and `obstacles`.
@@ -117,12 +117,13 @@ class EpisodeMetrics {
       r.collision = true;
       ++r.contact_substeps;
     }
-    if (c_min < bands_.intimate_m)
+    if (c_min < bands_.intimate_m) {
       ++r.intimate_substeps;
-    else if (c_min < bands_.personal_m)
+    } else if (c_min < bands_.personal_m) {
       ++r.personal_substeps;
-    else if (c_min < bands_.social_m)
+    } else if (c_min < bands_.social_m) {
       ++r.social_substeps;
+    }
     double o_min = std::numeric_limits<double>::infinity();
     for (const DiscObstacle& d : obstacles.discs)
       o_min = std::min(o_min, (p - d.center).norm() - d.radius_m - robot_radius_m_);
@@ -326,10 +327,11 @@ inline RunSummary summarize(const std::vector<const EpisodeResult*>& eps) {
     s.social_frac = static_cast<double>(soc) / static_cast<double>(sub);
   }
   s.cov_judged = judged;
-  for (std::size_t t = 0; t < judged.size(); ++t)
+  for (std::size_t t = 0; t < judged.size(); ++t) {
     s.coverage.push_back(judged[t] > 0
                              ? 1.0 - static_cast<double>(miss[t]) / static_cast<double>(judged[t])
                              : std::numeric_limits<double>::quiet_NaN());
+  }
   return s;
 }
 

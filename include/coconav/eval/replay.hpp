@@ -91,11 +91,12 @@ class ReplayScene {
     find_busiest();
     for (std::int64_t k = 0; k <= last_step_; ++k) {
       int n = 0;
-      for (const Track& t : tracks_)
+      for (const Track& t : tracks_) {
         if (t.first_step <= k && k <= t.last_step() &&
             (t.positions[static_cast<std::size_t>(k - t.first_step)] - center_).norm() <=
                 config_.busy_radius_m)
           ++n;
+      }
       if (n >= config_.min_busy_peds) candidates_.push_back(k);
     }
     if (candidates_.empty())
@@ -136,17 +137,20 @@ class ReplayScene {
     for (const Track& t : tracks_)
       for (const Vec2& p : t.positions) xmin = std::min(xmin, p.x()), ymin = std::min(ymin, p.y());
     std::map<std::pair<std::int64_t, std::int64_t>, std::int64_t> counts;
-    for (const Track& t : tracks_)
-      for (const Vec2& p : t.positions)
+    for (const Track& t : tracks_) {
+      for (const Vec2& p : t.positions) {
         ++counts[{static_cast<std::int64_t>(std::floor((p.x() - xmin) / config_.cell_m)),
                   static_cast<std::int64_t>(std::floor((p.y() - ymin) / config_.cell_m))}];
+      }
+    }
     std::int64_t best = -1;
-    for (const auto& [cell, n] : counts)
+    for (const auto& [cell, n] : counts) {
       if (n > best) {  // std::map order: ties go to the lowest (ix, iy)
         best = n;
         center_ = Vec2(xmin + (static_cast<double>(cell.first) + 0.5) * config_.cell_m,
                        ymin + (static_cast<double>(cell.second) + 0.5) * config_.cell_m);
       }
+    }
   }
 
   std::string name_;

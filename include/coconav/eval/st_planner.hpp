@@ -203,7 +203,7 @@ class SpatiotemporalPlanner {
     static_blocked_.assign(cells, 0);
     heap_.reserve(static_cast<std::size_t>(config_.max_expansions) * 9 + 16);
     const std::size_t peds = static_cast<std::size_t>(std::max(config_.max_pedestrians, 1));
-    const std::size_t samples = static_cast<std::size_t>(2 * config_.time_layers + 1);
+    const std::size_t samples = 2 * static_cast<std::size_t>(config_.time_layers) + 1;
     ped_pos_.assign(peds * samples, Vec2::Zero());
     ped_r_.assign(peds, 0.0);
     path_.reserve(static_cast<std::size_t>(config_.time_layers) + 2 +
@@ -258,6 +258,11 @@ class SpatiotemporalPlanner {
     int state;
   };
   static bool heap_less(const Node& a, const Node& b) noexcept { return a.f > b.f; }
+  /// Row-major index row * width + col of non-negative ints, computed in std::size_t.
+  static std::size_t flat_index(int row, int width, int col) noexcept {
+    return static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
+           static_cast<std::size_t>(col);
+  }
 
   int cells() const noexcept { return config_.grid_cells * config_.grid_cells; }
   int state_of(int ix, int iy, int layer) const noexcept {
@@ -300,11 +305,12 @@ class SpatiotemporalPlanner {
       }
       Vec2 anchor = h >= 2 ? Vec2(2.0 * f.at(j, 1) - f.at(j, 2)) : f.at(j, 1);
       if (now != nullptr) {
-        for (const PedestrianObservation& o : *now)
+        for (const PedestrianObservation& o : *now) {
           if (o.id == f.id(j) && o.position.allFinite()) {
             anchor = o.position;
             break;
           }
+        }
       }
       const int p = num_peds_++;
       ped_r_[static_cast<std::size_t>(p)] = f.radius(j);
@@ -324,7 +330,7 @@ class SpatiotemporalPlanner {
             y = f.at(j, h) + (ts - h) * last;
           }
         }
-        ped_pos_[static_cast<std::size_t>(p * samples + s)] = y;
+        ped_pos_[flat_index(p, samples, s)] = y;
       }
     }
     result_.pedestrians_used = num_peds_;
@@ -340,7 +346,7 @@ class SpatiotemporalPlanner {
           if ((c - d.center).norm() < rr + d.radius_m) blocked = 1;
         for (const SegmentObstacle& s : obstacles.segments)
           if (!blocked && distance_to_segment(c, s.a, s.b) < rr) blocked = 1;
-        static_blocked_[static_cast<std::size_t>(iy * config_.grid_cells + ix)] = blocked;
+        static_blocked_[flat_index(iy, config_.grid_cells, ix)] = blocked;
       }
     }
   }
@@ -355,8 +361,7 @@ class SpatiotemporalPlanner {
     const double base = config_.robot_radius_m + config_.safety_margin_m;
     for (int p = 0; p < num_peds_; ++p) {
       const double need = base + ped_r_[static_cast<std::size_t>(p)];
-      if ((c - ped_pos_[static_cast<std::size_t>(p * samples + s)]).squaredNorm() < need * need)
-        return true;
+      if ((c - ped_pos_[flat_index(p, samples, s)]).squaredNorm() < need * need) return true;
     }
     return false;
   }
@@ -406,7 +411,7 @@ class SpatiotemporalPlanner {
       for (int m = 0; m < 9; ++m) {
         const int jx = ix + kDx[m], jy = iy + kDy[m];
         if (jx < 0 || jy < 0 || jx >= n || jy >= n) continue;
-        if (static_blocked_[static_cast<std::size_t>(jy * n + jx)]) continue;
+        if (static_blocked_[flat_index(jy, n, jx)]) continue;
         if (m == 0 && layer == top) continue;  // waiting on the last layer changes nothing
         const Vec2 there = cell_center(jx, jy);
         // Occupancy at arrival and at the edge midpoint (half-layer samples 2l+1 and 2l+2).
