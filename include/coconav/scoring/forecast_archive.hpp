@@ -34,6 +34,8 @@ struct ArchiveConfig {
     detail::require(max_tracks >= 1, "ArchiveConfig::max_tracks", "must be at least 1");
     detail::require(relevance_radius_m > 0.0, "ArchiveConfig::relevance_radius_m",
                     "must be positive (use +inf for every pedestrian)");
+    detail::require(score == JointScore::kStacked || score == JointScore::kMax,
+                    "ArchiveConfig::score", "unknown joint score");
   }
 };
 
@@ -136,7 +138,15 @@ class ForecastArchive {
         if (observed_now) {
           for (int i = 0; i < tracks.size(); ++i) {
             if (!within(tracks.position(i, 0), robot_position, radius)) continue;
-            const bool covered = f.find(tracks.id(i)) >= 0 && tracks.since(i) <= k - 1;
+            const bool continuing = tracks.since(i) <= k - 1 && tracks.length(i) >= 2;
+            bool covered = continuing && f.find(tracks.id(i)) >= 0;
+            // A continuing track the k-1 forecast left out because it was then outside the
+            // relevance radius (J_{k-1} is the tracks within it) is not an exception: by the
+            // radius condition it cannot violate the clearance at k (docs/scoring.md).
+            if (!covered && continuing &&
+                !within(tracks.position(i, 1), s->robot_position, radius)) {
+              covered = true;
+            }
             if (!covered) ++r.unforecast_relevant;
           }
         }
