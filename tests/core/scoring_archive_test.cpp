@@ -205,6 +205,25 @@ TEST(ForecastArchive, RelevanceRadiusFiltersB) {
   EXPECT_EQ(b.evaluate(1, t2, Vec2(std::nan(""), 0.0)).unforecast_relevant, 2);
 }
 
+TEST(ForecastArchive, WalkingIntoTheRelevanceRadiusIsNotAnException) {
+  // Radius 3 m around the robot at the origin. Track 5 is tracked continuously but was at
+  // (4, 0) at step 0, outside the radius, so the forecast over J_0 left it out; at step 1 it is
+  // at (2.5, 0), inside. It could not have violated the clearance within one step (radius
+  // condition), so it is not a perception exception. Track 6, continuing and inside the radius
+  // at step 0 but missing from the forecast, is one (a predictor that dropped a relevant track).
+  ForecastArchive a(small_config(1, 3.0));
+  TrackHistory t(TrackHistoryConfig{});
+  const double q[] = {1.0};
+  Forecast f(1, 4);
+  t.update(0, {ped(5, 4, 0), ped(6, 1, 0)});
+  a.evaluate(0, t, Vec2::Zero());
+  a.issue(0, f, q, Vec2::Zero());  // empty forecast: track 5 outside J_0, track 6 dropped
+  t.update(1, {ped(5, 2.5, 0), ped(6, 1, 0)});
+  const ArchiveReport& r = a.evaluate(1, t, Vec2::Zero());
+  EXPECT_EQ(r.unforecast_relevant, 1);  // only track 6
+  EXPECT_TRUE(r.perception_exception());
+}
+
 TEST(ForecastArchive, EmptyScenesGiveNoScoreAndNoException) {
   ForecastArchive a(small_config(1));
   TrackHistory t(TrackHistoryConfig{});
