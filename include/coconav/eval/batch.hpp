@@ -55,16 +55,21 @@ inline std::vector<Job> make_jobs(const std::vector<std::string>& flows,
   for (const std::string& f : flows) {
     const auto kind = parse_flow(f);
     if (!kind) throw std::invalid_argument("unknown scenario '" + f + "'");
-    for (int n : peds)
-      for (const std::string& m : methods)
+    for (int n : peds) {
+      for (const std::string& m : methods) {
         for (int i = 0; i < trials; ++i)
           jobs.push_back({f, *kind, nullptr, n, m, base_seed + static_cast<std::uint64_t>(i)});
+      }
+    }
   }
-  for (const auto& r : replays)
-    for (const std::string& m : methods)
-      for (int i = 0; i < trials; ++i)
+  for (const auto& r : replays) {
+    for (const std::string& m : methods) {
+      for (int i = 0; i < trials; ++i) {
         jobs.push_back({"replay:" + r->name(), FlowKind::kOpposing, r, 0, m,
                         base_seed + static_cast<std::uint64_t>(i)});
+      }
+    }
+  }
   return jobs;
 }
 
@@ -128,6 +133,7 @@ inline std::vector<EpisodeResult> run_jobs(
   };
   const int n = std::max(1, threads);
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(n));
   for (int t = 0; t < n; ++t) pool.emplace_back(worker);
   if (progress) {
     while (done.load() < jobs.size() && !failed.load()) {

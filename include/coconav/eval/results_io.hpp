@@ -48,11 +48,13 @@ inline bool same_group(const EpisodeResult& a, const EpisodeResult& b) {
 /// Sorts canonically. @throws std::runtime_error on a duplicated episode (same key and seed).
 inline void sort_episodes(std::vector<EpisodeResult>& eps) {
   std::sort(eps.begin(), eps.end(), episode_less);
-  for (std::size_t i = 1; i < eps.size(); ++i)
-    if (same_group(eps[i - 1], eps[i]) && eps[i - 1].seed == eps[i].seed)
+  for (std::size_t i = 1; i < eps.size(); ++i) {
+    if (same_group(eps[i - 1], eps[i]) && eps[i - 1].seed == eps[i].seed) {
       throw std::runtime_error("duplicate episode " + eps[i].scenario + "/" +
                                std::to_string(eps[i].peds) + "/" + eps[i].method + "/seed " +
                                std::to_string(eps[i].seed));
+    }
+  }
 }
 
 /// Aggregates canonically sorted episodes into one RunSummary per group.
@@ -297,7 +299,7 @@ inline std::string runs_to_csv(const std::vector<RunSummary>& runs) {
        "no_cert_rate,frac_nominal,frac_contingency,frac_braking,N_rate,B_rate,intimate_frac,"
        "cycle_ms_mean,cycle_ms_p99\n";
   auto n = [](double v) { return std::isfinite(v) ? json_number(v) : std::string(); };
-  for (const RunSummary& r : runs)
+  for (const RunSummary& r : runs) {
     o << r.scenario << "," << r.peds << "," << r.method << "," << (r.shift ? 1 : 0) << "," << r.seed
       << "," << r.trials << "," << n(r.SR) << "," << n(r.MD.mean) << "," << n(r.MD.stddev) << ","
       << n(r.CR) << "," << n(r.NT.mean) << "," << n(r.NT.stddev) << "," << n(r.PL.mean) << ","
@@ -307,6 +309,7 @@ inline std::string runs_to_csv(const std::vector<RunSummary>& runs) {
       << n(r.frac_contingency) << "," << n(r.frac_braking) << "," << n(r.N_rate) << ","
       << n(r.B_rate) << "," << n(r.intimate_frac) << "," << n(r.cycle_ms_mean) << ","
       << n(r.cycle_ms_p99) << "\n";
+  }
   return o.str();
 }
 
@@ -353,20 +356,24 @@ inline void write_trace_files(const std::string& dir, const EpisodeResult& e) {
   pd << "step,id,x,y,radius\n";
   bool any_pred = false;
   for (const TraceStep& s : t.steps) {
-    for (const PedestrianObservation& p : s.pedestrians)
+    for (const PedestrianObservation& p : s.pedestrians) {
       pd << s.step << "," << p.id << "," << json_number(p.position.x()) << ","
          << json_number(p.position.y()) << "," << json_number(p.radius_m) << "\n";
+    }
     any_pred = any_pred || !s.predictions.empty();
   }
   write_text_file(stem + "_peds.csv", pd.str());
   if (any_pred) {
     std::ostringstream pr;
     pr << "step,id,tau,x,y\n";
-    for (const TraceStep& s : t.steps)
-      for (const PredictedTrack& p : s.predictions)
-        for (std::size_t i = 0; i < p.positions.size(); ++i)
+    for (const TraceStep& s : t.steps) {
+      for (const PredictedTrack& p : s.predictions) {
+        for (std::size_t i = 0; i < p.positions.size(); ++i) {
           pr << s.step << "," << p.id << "," << (i + 1) << "," << json_number(p.positions[i].x())
              << "," << json_number(p.positions[i].y()) << "\n";
+        }
+      }
+    }
     write_text_file(stem + "_pred.csv", pr.str());
   }
   std::ostringstream m;
