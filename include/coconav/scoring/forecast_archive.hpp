@@ -169,9 +169,11 @@ class ForecastArchive {
     if (q_raw == nullptr || !robot_position.allFinite()) return false;
     for (int tau = 1; tau <= config_.horizon; ++tau)
       if (std::isnan(q_raw[tau - 1])) return false;
-    for (int j = 0; j < forecast.size(); ++j)
-      for (int tau = 1; tau <= config_.horizon; ++tau)
+    for (int j = 0; j < forecast.size(); ++j) {
+      for (int tau = 1; tau <= config_.horizon; ++tau) {
         if (!forecast.at(j, tau).allFinite()) return false;
+      }
+    }
 
     Slot& s = slots_[slot_index(k)];
     s.step = k;
