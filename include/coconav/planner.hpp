@@ -232,6 +232,14 @@ class CoCoNavPlanner {
     q_raw_.assign(static_cast<std::size_t>(config.horizon), 0.0);
     q_eff_.assign(static_cast<std::size_t>(config.horizon), 0.0);
     reset();
+    // A predictor configured for another horizon would fail on every cycle (and the robot
+    // would brake forever): ask it once for a forecast of this horizon, on no tracks.
+    raw_forecast_.clear();
+    detail::require(predictor_(static_cast<const TrackHistory&>(history_), raw_forecast_),
+                    "PlannerConfig::horizon",
+                    "the predictor refuses forecasts of this horizon (is its own horizon "
+                    "configured to the same H?)");
+    raw_forecast_.clear();
   }
 
   /// One cycle of Algorithm 1: score, calibrate, predict, solve, certify, select, archive.
