@@ -25,6 +25,8 @@ option(COCONAV_BUILD_TESTS "Build the CoCoNav unit tests" ${COCONAV_IS_TOP_LEVEL
 option(COCONAV_BUILD_EXAMPLES "Build the CoCoNav examples and apps" ${COCONAV_IS_TOP_LEVEL})
 option(COCONAV_BUILD_BENCHMARKS "Build the CoCoNav benchmarks (needs Google Benchmark)"
        ${COCONAV_IS_TOP_LEVEL})
+option(COCONAV_BUILD_HEADER_TESTS "Compile every public header alone (self-containment test)"
+       ${COCONAV_IS_TOP_LEVEL})
 option(COCONAV_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(COCONAV_WITH_CERES "Provide CoCoNav::mpc (needs Ceres)" ON)
 option(COCONAV_WERROR "Treat warnings as errors on CoCoNav's own targets" ${COCONAV_IS_TOP_LEVEL})

@@ -47,7 +47,7 @@ run_step() {
       # The unit tests again as C++20 (concepts checked); examples and benchmarks are already
       # built and run as C++17 by test17.
       COCONAV_BUILD_DIR="$root/test-cxx20" COCONAV_CXX_STANDARD=20 \
-        COCONAV_CMAKE_ARGS="-DCOCONAV_BUILD_EXAMPLES=OFF -DCOCONAV_BUILD_BENCHMARKS=OFF ${COCONAV_CMAKE_ARGS:-}" \
+        COCONAV_CMAKE_ARGS="-DCOCONAV_BUILD_EXAMPLES=OFF -DCOCONAV_BUILD_BENCHMARKS=OFF -DCOCONAV_BUILD_HEADER_TESTS=OFF ${COCONAV_CMAKE_ARGS:-}" \
         scripts/test.sh
       ;;
     asan)
@@ -55,7 +55,7 @@ run_step() {
       ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:abort_on_error=0}" \
         UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}" \
         COCONAV_BUILD_DIR="$root/asan" \
-        COCONAV_CMAKE_ARGS="-DCOCONAV_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOCONAV_BUILD_BENCHMARKS=OFF -DCOCONAV_BUILD_EXAMPLES=OFF ${COCONAV_CMAKE_ARGS:-}" \
+        COCONAV_CMAKE_ARGS="-DCOCONAV_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOCONAV_BUILD_BENCHMARKS=OFF -DCOCONAV_BUILD_EXAMPLES=OFF -DCOCONAV_BUILD_HEADER_TESTS=OFF ${COCONAV_CMAKE_ARGS:-}" \
         scripts/test.sh
       ;;
     install) scripts/ci_install_test.sh ;;

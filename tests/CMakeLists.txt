@@ -35,7 +35,9 @@ if(COCONAV_WITH_CERES)
 endif()
 
 # Header self-containment: one generated translation unit per public header.
-add_subdirectory(headers)
+if(COCONAV_BUILD_HEADER_TESTS)
+  add_subdirectory(headers)
+endif()
 
 # Tests that run the command-line apps.
 include(${CMAKE_CURRENT_SOURCE_DIR}/apps.cmake)
