@@ -124,6 +124,10 @@ class Certifier {
     int best_tau = 0;
     int best_index = -1;
     const auto consider = [&](double mu, Binding b, int tau, int index) {
+      // A residual that is not a number (inf - inf once a distance overflows, e.g. with
+      // q_eff = +inf, or inf / inf inside distance_to_segment) cannot show clearance: it
+      // counts as -inf, exactly as the `!(mu >= 0)` tests of is_certified() treat it.
+      if (std::isnan(mu)) mu = -std::numeric_limits<double>::infinity();
       if (mu < best) {
         best = mu;
         binding = b;

@@ -146,9 +146,12 @@ class ConformalPI {
     const double alpha = config_.alpha;
 
     double eta = config_.learning_rate;
+    // The range is clamped before the product: scores of +-max overflow it to +inf, and
+    // learning_rate = 0 would then give 0 x inf = NaN.
     if (config_.proportional_lr && steps_ > 0) {
-      eta = detail::clamp_finite(config_.learning_rate *
-                                 window_.range(static_cast<std::size_t>(config_.lr_window)));
+      eta = detail::clamp_finite(
+          config_.learning_rate *
+          detail::clamp_finite(window_.range(static_cast<std::size_t>(config_.lr_window))));
     }
     const double grad = miss ? -(1.0 - alpha) : alpha;
     const double p_next = detail::clamp_finite(p_ - eta * grad);

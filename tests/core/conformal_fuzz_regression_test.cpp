@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: MIT
+// Regressions found by fuzz/fuzz_calibrator.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "coconav/conformal/calibrator.hpp"
+#include "coconav/conformal/cpi.hpp"
+
+namespace coconav {
+namespace {
+
+TEST(ConformalFuzzRegression, ZeroLearningRateWithOverflowingScoreRangeStaysANumber) {
+  // Proportional rate eta = learning_rate x (max - min of the window). With the scores -max and
+  // +max the range overflows to +inf, and learning_rate = 0 made eta = 0 x inf = NaN, hence
+  // P and q_raw NaN. Now eta = 0: the thresholds stay at the initial one.
+  constexpr double kMax = std::numeric_limits<double>::max();
+  CpiConfig c;
+  c.learning_rate = 0.0;
+  c.proportional_lr = true;
+  c.k_i = 0.0;  // no integrator: q_raw = P exactly
+  c.initial_threshold = 0.5;
+  ConformalPI cpi(c);
+  cpi.update(-kMax);
+  cpi.update(kMax);
+  const CalibrationUpdate u = cpi.update(1.0);  // eta over the window {-max, +max}
+  EXPECT_TRUE(u.ok());
+  EXPECT_FALSE(std::isnan(u.q_raw));
+  EXPECT_EQ(cpi.q_raw(), 0.5);  // eta = 0 every time: P never moves
+  // The same through the run-time selected calibrator (P control).
+  CalibratorConfig cc;
+  cc.method = CalibratorMethod::kQuantileTracker;
+  cc.quantile_tracker.learning_rate = 0.0;
+  Calibrator q(cc);
+  q.update(-kMax);
+  q.update(kMax);
+  EXPECT_FALSE(std::isnan(q.update(2.0).q_raw));
+  EXPECT_FALSE(std::isnan(q.q_eff()));
+}
+
+TEST(ConformalFuzzRegression, OverflowingScoreRangeGivesAFiniteStep) {
+  // learning_rate > 0 with the same window: eta is the largest finite double, P stays finite.
+  constexpr double kMax = std::numeric_limits<double>::max();
+  CpiConfig c;
+  c.learning_rate = 0.3;
+  c.k_i = 0.0;
+  ConformalPI cpi(c);
+  cpi.update(-kMax);
+  cpi.update(kMax);
+  cpi.update(1.0);
+  EXPECT_TRUE(std::isfinite(cpi.proportional_part()));
+  EXPECT_FALSE(std::isnan(cpi.q_raw()));
+}
+
+}  // namespace
+}  // namespace coconav
