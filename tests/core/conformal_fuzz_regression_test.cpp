@@ -53,5 +53,23 @@ TEST(ConformalFuzzRegression, OverflowingScoreRangeGivesAFiniteStep) {
   EXPECT_FALSE(std::isnan(cpi.q_raw()));
 }
 
+TEST(ConformalFuzzRegression, AciLinearQuantileOfExtremeScoresStaysANumber) {
+  // The burn-in threshold is NumPy's "linear" quantile a + (b - a) g. With the scores -max and
+  // +max, b - a overflowed to +inf and g = 0 gave inf x 0 = NaN.
+  constexpr double kMax = std::numeric_limits<double>::max();
+  double x[2] = {-kMax, kMax};
+  EXPECT_EQ(detail::quantile_linear(x, 2, 0.0), -kMax);  // g = 0: the lower order statistic
+  double y[2] = {-kMax, kMax};
+  EXPECT_FALSE(std::isnan(detail::quantile_linear(y, 2, 0.3)));
+  // Through the calibrator: alpha = 0.4 (ceil(1/alpha) = 3), burn-in 10, so the fourth update
+  // issues the linear 0.6-quantile of four scores, v = 1.8, between -max and +max.
+  AciConfig c;
+  c.alpha = 0.4;
+  c.burnin = 10;
+  AdaptiveConformal aci(c);
+  for (const double s : {-kMax, -kMax, kMax, kMax}) EXPECT_FALSE(std::isnan(aci.update(s).q_raw));
+  EXPECT_FALSE(std::isnan(aci.q_eff()));
+}
+
 }  // namespace
 }  // namespace coconav

@@ -66,7 +66,10 @@ inline double quantile_linear(double* x, std::size_t n, double p) noexcept {
   std::nth_element(x, x + i, x + n);
   const double a = x[i];
   const double b = *std::min_element(x + i + 1, x + n);  // i < n-1 here
-  const double d = b - a;
+  // b - a overflows to +inf for scores of -max and +max, and inf x 0 would be NaN: clamp it
+  // (a no-op for every finite difference, so NumPy's arithmetic is unchanged).
+  double d = b - a;
+  if (d > std::numeric_limits<double>::max()) d = std::numeric_limits<double>::max();
   return g < 0.5 ? a + d * g : b - d * (1.0 - g);
 }
 
