@@ -65,9 +65,9 @@ struct CoCoNavEvalConfig {
 
   /// @throws ConfigError naming the first invalid field.
   void validate() const {
-    detail::require(!name.empty(), "CoCoNavEvalConfig::name", "must not be empty");
-    detail::require(std::isfinite(desired_speed_mps) && desired_speed_mps >= 0.0,
-                    "CoCoNavEvalConfig::desired_speed_mps", "must be finite and >= 0");
+    coconav::detail::require(!name.empty(), "CoCoNavEvalConfig::name", "must not be empty");
+    coconav::detail::require(std::isfinite(desired_speed_mps) && desired_speed_mps >= 0.0,
+                             "CoCoNavEvalConfig::desired_speed_mps", "must be finite and >= 0");
     planner.validate();
   }
 };
