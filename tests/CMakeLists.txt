@@ -49,3 +49,6 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/examples.cmake)
 if(NOT COCONAV_SANITIZE)
   add_subdirectory(alloc)
 endif()
+
+# A short soak of the reference composition (the full soak: docs/reliability.md).
+include(${CMAKE_CURRENT_SOURCE_DIR}/soak.cmake)
