@@ -93,7 +93,8 @@ struct Certificate {
 /// is NaN or negative (q_eff = max(0, q_raw) >= 0 by Eq. compact_effective_q); any roll-out
 /// position, state or control is non-finite (a certified roll-out's first control is executed,
 /// so it must be a number); any forecast point or pedestrian radius is non-finite (radius also <
-/// 0); any obstacle is non-finite or has a negative radius. q_eff^tau = +inf is valid: every
+/// 0); any obstacle is non-finite or has a negative radius; any coordinate or radius exceeds
+/// 1e150 m (squared distances would overflow). q_eff^tau = +inf is valid: every
 /// pedestrian residual at that tau is -inf, so m = -inf and the roll-out is not certified (no NaN).
 class Certifier {
  public:
@@ -262,26 +263,36 @@ class Certifier {
     return (p - y).squaredNorm() > t_hi * t_hi;
   }
 
+  // Coordinates and radii beyond 1e150 m are rejected as invalid input: squared distances of
+  // such values overflow, and inf - inf or a rounded-away offset would decide the certificate.
+  // (No map is that large; NaN fails the test too.)
+  static constexpr double kMaxCoordinateM = 1e150;
+  static bool bounded(const Vec2& p) noexcept {
+    return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM;
+  }
+
   bool valid_input(const Rollout& z, const Forecast& forecast, const double* q_eff,
                    const StaticObstacles& obstacles) const noexcept {
     const int horizon = z.horizon();
     if (horizon < 1 || z.positions.size() != static_cast<std::size_t>(horizon) + 1) return false;
     if (forecast.horizon() != horizon || q_eff == nullptr) return false;
     if (!z.all_finite()) return false;  // a NaN control would be executed if certified
+    for (const Vec2& p : z.positions)
+      if (!bounded(p)) return false;
     for (int tau = 1; tau <= horizon; ++tau) {
       const double q = q_eff[tau - 1];
       if (std::isnan(q) || q < 0.0) return false;
     }
     for (int j = 0; j < forecast.size(); ++j) {
       const double r = forecast.radius(j);
-      if (!std::isfinite(r) || r < 0.0) return false;
+      if (!(r >= 0.0 && r <= kMaxCoordinateM)) return false;
       for (int tau = 1; tau <= horizon; ++tau)
-        if (!forecast.at(j, tau).allFinite()) return false;
+        if (!bounded(forecast.at(j, tau))) return false;
     }
     for (const DiscObstacle& d : obstacles.discs)
-      if (!d.center.allFinite() || !std::isfinite(d.radius_m) || d.radius_m < 0.0) return false;
+      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM)) return false;
     for (const SegmentObstacle& s : obstacles.segments)
-      if (!s.a.allFinite() || !s.b.allFinite()) return false;
+      if (!bounded(s.a) || !bounded(s.b)) return false;
     return true;
   }
 
