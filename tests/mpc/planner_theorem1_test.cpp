@@ -17,6 +17,7 @@
 
 #include "coconav/models/unicycle.hpp"
 #include "coconav/planner.hpp"
+#include "mpc/planner_test_support.hpp"
 
 namespace coconav {
 namespace {
@@ -28,7 +29,8 @@ struct Ped {
   Vec2 p = Vec2::Zero();
   Vec2 v = Vec2::Zero();
   bool adversarial = false;
-  int hidden_for = 0;  ///< steps the tracker still misses this pedestrian
+  bool passing = false;  ///< an adversary that came within 1 m walks straight on
+  int hidden_for = 0;    ///< steps the tracker still misses this pedestrian
 };
 
 /// V_k recomputed independently of the library: min clearance over the observed pedestrians.
@@ -42,15 +44,17 @@ bool reference_violation(const Vec2& robot, const std::vector<PedestrianObservat
 
 struct Totals {
   std::int64_t steps = 0, v = 0, e = 0, b = 0, n = 0, vanished = 0, reused = 0;
+  std::int64_t v_on_certified =
+      0;  ///< V_k = 1 after a certified step with B_k = 0: only e covers it
 };
 
 /// One episode of `steps` cycles; returns the totals and checks every step.
 void run_episode(std::uint32_t seed, int steps, Totals* totals) {
   const Unicycle robot{UnicycleConfig{}};
-  PlannerConfig config;
-  // Deterministic: the solver stops on its iteration limit, not on the wall clock.
-  config.mpc.time_budget_s = std::numeric_limits<double>::infinity();
-  config.deadline_s = std::numeric_limits<double>::infinity();
+  // Deterministic (no wall clock), with a CPI that settles quickly (fixed 5 cm step, small
+  // integrator gain): the robot then drives certified most of the time, so that violations
+  // happen after certified steps and the inequality has to be carried by e and B, not by N.
+  const PlannerConfig config = testing::deterministic_config();
   Planner planner(robot, ConstantVelocityPredictor{}, config);
   const double dt = robot.dt();
   const double rr = config.certifier.robot_radius_m;
@@ -66,10 +70,11 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
     const double a = 2.0 * M_PI * unit(rng);
     q.v = (0.4 + 0.9 * unit(rng)) * Vec2(std::cos(a), std::sin(a));
     q.hidden_for = 0;
+    q.passing = false;
   };
-  std::vector<Ped> peds(9);
+  std::vector<Ped> peds(7);
   TrackId next_id = 0;
-  for (std::size_t j = 0; j < peds.size(); ++j) spawn(peds[j], next_id++, j < 3);
+  for (std::size_t j = 0; j < peds.size(); ++j) spawn(peds[j], next_id++, j < 2);
   std::vector<TrackId> retired;  // ids of pedestrians that left, for reuse
 
   Planner::Input in;
@@ -100,6 +105,7 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
       totals->e += r.miss_one_step ? 1 : 0;
       totals->b += r.perception_exception ? 1 : 0;
       totals->n += previous_n ? 1 : 0;
+      totals->v_on_certified += r.violation && !previous_n && !r.perception_exception ? 1 : 0;
       ++totals->steps;
     }
     previous_n = r.no_certified_action;
@@ -111,18 +117,24 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
     const Vec2 pr = robot.position(in.state.data());
     if ((pr - in.reference.goal).norm() < 0.5) in.reference.goal = -in.reference.goal;
 
-    // Pedestrians: adversaries head for the robot at 1.2 m/s with a random lateral zig-zag
-    // that changes every step (a constant-velocity forecast is wrong by construction) until
-    // they are within 1 m, then walk straight through; the others random-walk. Leaving the 16 m
-    // square retires a pedestrian; its replacement gets a new id or, one time in three, a retired
-    // one (id reuse).
+    // Pedestrians: an adversary walks towards the robot at 0.6 m/s with a lateral zig-zag
+    // that changes every step, and once within 1.6 m lunges at it at 2.5 m/s for one step (a
+    // constant-velocity forecast is wrong by construction), then walks on straight through;
+    // the others random-walk. Leaving the 16 m square retires a pedestrian; its replacement
+    // gets a new id or, one time in three, a retired one (id reuse).
     for (Ped& q : peds) {
-      if (q.adversarial && (pr - q.p).norm() > 1.0) {
+      if (q.adversarial && !q.passing) {
         Vec2 to = pr - q.p;
         const double dist = to.norm();
         to = dist > 1e-9 ? Vec2(to / dist) : Vec2(1.0, 0.0);
-        const Vec2 lateral(-to.y(), to.x());
-        q.v = 1.2 * to + 0.8 * gauss(rng) * lateral;
+        if (dist < 1.6) {
+          q.v = 2.5 * to;
+          q.passing = true;
+        } else {
+          q.v = 0.6 * to + 0.5 * gauss(rng) * Vec2(-to.y(), to.x());
+        }
+      } else if (q.passing && q.v.norm() > 1.0) {
+        q.v *= 1.0 / q.v.norm();  // after the lunge: straight on at 1 m/s
       } else if (!q.adversarial) {
         q.v += 0.3 * Vec2(gauss(rng), gauss(rng)) * dt;
       }
@@ -161,7 +173,7 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
 
 TEST(PlannerTheorem1, PathwiseInequalityWithAdversarialPedestrians) {
   Totals totals;
-  for (std::uint32_t episode = 0; episode < 10; ++episode) {
+  for (std::uint32_t episode = 0; episode < 20; ++episode) {
     run_episode(9100u + episode, 300, &totals);
     if (::testing::Test::HasFatalFailure()) return;
   }
@@ -170,13 +182,16 @@ TEST(PlannerTheorem1, PathwiseInequalityWithAdversarialPedestrians) {
   EXPECT_GT(totals.e, 0);
   EXPECT_GT(totals.b, 0);
   EXPECT_GT(totals.n, 0);
+  EXPECT_GT(totals.v_on_certified, 0) << "no violation was left to e alone";
   EXPECT_GT(totals.vanished, 0);
   EXPECT_GT(totals.reused, 0);
-  std::printf("steps %lld: V %lld, e %lld, B %lld, N %lld (vanished %lld, reused ids %lld)\n",
-              static_cast<long long>(totals.steps), static_cast<long long>(totals.v),
-              static_cast<long long>(totals.e), static_cast<long long>(totals.b),
-              static_cast<long long>(totals.n), static_cast<long long>(totals.vanished),
-              static_cast<long long>(totals.reused));
+  std::printf(
+      "steps %lld: V %lld (after a certified step, B = 0: %lld), e %lld, B %lld, N %lld "
+      "(vanished %lld, reused ids %lld)\n",
+      static_cast<long long>(totals.steps), static_cast<long long>(totals.v),
+      static_cast<long long>(totals.v_on_certified), static_cast<long long>(totals.e),
+      static_cast<long long>(totals.b), static_cast<long long>(totals.n),
+      static_cast<long long>(totals.vanished), static_cast<long long>(totals.reused));
 }
 
 }  // namespace
