@@ -14,3 +14,12 @@ if(COCONAV_WITH_CERES)
   target_link_libraries(coconav_planner_alloc_test PRIVATE CoCoNav::coconav)
   add_test(NAME coconav_planner_alloc_test COMMAND coconav_planner_alloc_test)
 endif()
+
+# The counting operator new/delete forward to malloc/free; GCC 12 (C++20) then reports
+# -Wmismatched-new-delete where a standard operator delete is inlined next to them, a false
+# positive for a replaced global allocator.
+foreach(t coconav_mpc_alloc_test coconav_planner_alloc_test)
+  if(TARGET ${t} AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${t} PRIVATE -Wno-mismatched-new-delete)
+  endif()
+endforeach()

@@ -75,9 +75,15 @@ namespace detail {
 
 template <class T>
 std::string json_int_array(const std::vector<T>& v) {
+  // Appends piecewise: GCC 12 in C++20 mode reports a false -Wstringop-overflow for
+  // `const char* + std::string&&`.
   std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
-  return s + "]";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ',';
+    s += std::to_string(v[i]);
+  }
+  s += ']';
+  return s;
 }
 
 inline std::string json_double_array(const std::vector<double>& v) {
