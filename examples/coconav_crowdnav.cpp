@@ -34,6 +34,8 @@ const char* kUsage =
     "  --shift           mid-episode crowd distribution shift (t = 10 s)\n"
     "  --robot-aware     pedestrians react to the robot (default: robot-blind)\n"
     "  --time-limit SEC  episode time limit (default 90)\n"
+    "  --set KEY=VALUE   override one pipeline parameter of the CoCoNav-family methods\n"
+    "                    (repeatable, applied in order; the baselines ignore it); keys below\n"
     "  --threads J       worker threads (default 1); results do not depend on J\n"
     "  --shard i/n       run only the i-th (0-based) of n round-robin slices of the job list\n"
     "  --merge A,B,...   merge result JSON files (shards) instead of running\n"
@@ -41,6 +43,19 @@ const char* kUsage =
     "  --csv FILE        write runs as CSV\n"
     "  --figures DIR     write per-episode traces (CSV) for scripts/plot_figures.py\n"
     "  --quiet           no progress bar\n";
+
+/// kUsage followed by the `--set` keys with the evaluation default of each.
+std::string usage_text() {
+  std::string u = kUsage;
+  u += "keys of --set (evaluation defaults in docs/evaluation.md):\n";
+  for (const ev::PlannerOverrideKey& k : ev::planner_override_keys()) {
+    std::string line = "  ";
+    line += k.key;
+    if (line.size() < 32) line.resize(32, ' ');
+    u += line + " " + k.description + (k.integer ? " (integer)" : "") + "\n";
+  }
+  return u;
+}
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -52,8 +67,33 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 [[noreturn]] void usage_error(const std::string& msg) {
-  std::cerr << "coconav_crowdnav: " << msg << "\n" << kUsage;
+  std::cerr << "coconav_crowdnav: " << msg << "\n" << usage_text();
   std::exit(2);
+}
+
+/// A bad `--set`: one line on stderr, exit status 2.
+[[noreturn]] void override_error(const std::string& msg) {
+  std::cerr << "coconav_crowdnav: --set: " << msg << " (see --help for the keys)\n";
+  std::exit(2);
+}
+
+/// Parses "KEY=VALUE" and checks the key and the value against a scratch configuration.
+ev::PlannerOverride parse_override(const std::string& s) {
+  const auto eq = s.find('=');
+  if (eq == std::string::npos || eq == 0) override_error("expected KEY=VALUE, got '" + s + "'");
+  ev::PlannerOverride o;
+  o.key = s.substr(0, eq);
+  const std::string v = s.substr(eq + 1);
+  char* end = nullptr;
+  o.value = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0') override_error("'" + o.key + "': bad number '" + v + "'");
+  coconav::PlannerConfig scratch = ev::evaluation_planner_config();
+  try {
+    ev::apply_planner_override(scratch, o.key, o.value);
+  } catch (const coconav::ConfigError& e) {
+    override_error(e.what());
+  }
+  return o;
 }
 
 long parse_long(const std::string& s, const char* what) {
@@ -91,6 +131,7 @@ int main(int argc, char** argv) {
   double time_limit = 90.0;
   std::string json_path, csv_path, figures_dir;
   std::string method_arg = "all";
+  std::vector<ev::PlannerOverride> overrides;
 
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -99,7 +140,7 @@ int main(int argc, char** argv) {
       return argv[++a];
     };
     if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
+      std::cout << usage_text();
       return 0;
     } else if (arg == "--scenario") {
       scenario_given = true;
@@ -132,6 +173,8 @@ int main(int argc, char** argv) {
     } else if (arg == "--time-limit") {
       time_limit = std::strtod(value().c_str(), nullptr);
       if (!(time_limit > 0.0)) usage_error("--time-limit must be positive");
+    } else if (arg == "--set") {
+      overrides.push_back(parse_override(value()));
     } else if (arg == "--threads") {
       threads = static_cast<int>(parse_long(value(), "--threads"));
       if (threads < 1) usage_error("--threads must be at least 1");
@@ -194,7 +237,22 @@ int main(int argc, char** argv) {
       batch.method.robot_radius_m = batch.episode.robot_radius_m;
       batch.method.goal_tolerance_m = batch.episode.goal_tolerance_m;
       batch.method.limits = batch.episode.limits;
+      batch.method.planner_overrides = overrides;
       batch.scenario.validate();
+      // Overridden values are validated with the whole configuration (for example d_safe < 0,
+      // or an MPC horizon the backend cannot take) before any episode runs.
+      bool any_coconav = false;
+      for (const std::string& m : methods) {
+        if (!ev::uses_planner_config(m)) continue;
+        any_coconav = true;
+        try {
+          (void)ev::make_planner(m, batch.method);
+        } catch (const coconav::ConfigError& e) {
+          override_error(m + ": " + e.what());
+        }
+      }
+      if (!overrides.empty() && !any_coconav)
+        std::cerr << "coconav_crowdnav: note: --set has no effect on the selected methods\n";
 
       const auto all_jobs = ev::make_jobs(flows, replays, peds, methods, trials, seed);
       const auto jobs = ev::shard_jobs(all_jobs, shard_i, shard_n);
@@ -215,7 +273,11 @@ int main(int argc, char** argv) {
           << ",\"planning_dt_s\":" << ev::json_number(batch.episode.planning_dt_s)
           << ",\"substeps\":" << batch.episode.substeps << ",\"shard\":\"" << shard_i << "/"
           << shard_n << "\",\"jobs\":" << jobs.size() << ",\"jobs_total\":" << all_jobs.size()
-          << "}";
+          << ",\"overrides\":[";
+      for (std::size_t i = 0; i < overrides.size(); ++i)
+        cfg << (i ? "," : "") << "{\"key\":" << ev::json_string(overrides[i].key)
+            << ",\"value\":" << ev::json_number(overrides[i].value) << "}";
+      cfg << "]}";
     }
 
     const auto runs = ev::summarize_all(episodes);

@@ -127,6 +127,86 @@ inline CoCoNavEvalConfig coconav_variant_config(CoCoNavVariant v, int horizon, i
   return c;
 }
 
+/// One parameter of the pipeline that `apply_planner_override()` can set by name, as the
+/// benchmark's `--set KEY=VALUE` exposes it (docs/evaluation.md, "Overriding parameters").
+struct PlannerOverrideKey {
+  const char* key;  ///< dotted path of the field in `PlannerConfig`, e.g. "certifier.d_safe_m"
+  bool integer;     ///< the field is an `int`: the value must be integral
+  const char* description;              ///< one line for the help text
+  void (*set)(PlannerConfig&, double);  ///< writes the value (no validation)
+};
+
+/// The keys `apply_planner_override()` knows, in help-text order.
+inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
+  static const std::vector<PlannerOverrideKey> keys = {
+      {"certifier.d_safe_m", false, "required clearance d_safe, m",
+       [](PlannerConfig& c, double v) { c.certifier.d_safe_m = v; }},
+      {"certifier.epsilon_m", false, "verification reserve epsilon, m",
+       [](PlannerConfig& c, double v) { c.certifier.epsilon_m = v; }},
+      {"certifier.obstacle_margin_m", false, "certificate clearance to static obstacles, m",
+       [](PlannerConfig& c, double v) { c.certifier.obstacle_margin_m = v; }},
+      {"mpc.weights.pedestrian", false, "MPC pedestrian penalty weight, 1/m^2",
+       [](PlannerConfig& c, double v) { c.mpc.weights.pedestrian = v; }},
+      {"mpc.weights.obstacle", false, "MPC obstacle penalty weight, 1/m^2",
+       [](PlannerConfig& c, double v) { c.mpc.weights.obstacle = v; }},
+      {"mpc.weights.goal_tracking", false, "MPC goal-tracking weight, 1/m^2",
+       [](PlannerConfig& c, double v) { c.mpc.weights.goal_tracking = v; }},
+      {"mpc.weights.terminal", false, "MPC terminal weight, 1/m^2",
+       [](PlannerConfig& c, double v) { c.mpc.weights.terminal = v; }},
+      {"mpc.weights.speed", false, "MPC speed-tracking weight, (s/m)^2",
+       [](PlannerConfig& c, double v) { c.mpc.weights.speed = v; }},
+      {"mpc.weights.smoothness", false, "MPC command-smoothness weight",
+       [](PlannerConfig& c, double v) { c.mpc.weights.smoothness = v; }},
+      {"mpc.margin_buffer_m", false, "MPC margin target above d_safe, m",
+       [](PlannerConfig& c, double v) { c.mpc.margin_buffer_m = v; }},
+      {"mpc.obstacle_margin_m", false, "MPC target clearance to static obstacles, m",
+       [](PlannerConfig& c, double v) { c.mpc.obstacle_margin_m = v; }},
+      {"mpc.penalty_softness_m", false, "width of the MPC penalty knee, m",
+       [](PlannerConfig& c, double v) { c.mpc.penalty_softness_m = v; }},
+      {"mpc.q_cap_m", false, "largest radius the MPC plans around, m",
+       [](PlannerConfig& c, double v) { c.mpc.q_cap_m = v; }},
+      {"mpc.max_iterations", true, "Levenberg-Marquardt steps per solve",
+       [](PlannerConfig& c, double v) { c.mpc.max_iterations = static_cast<int>(v); }},
+      {"mpc.max_pedestrians", true, "pedestrians penalised per solve",
+       [](PlannerConfig& c, double v) { c.mpc.max_pedestrians = static_cast<int>(v); }},
+      {"relevance_radius_m", false, "safety-relevance radius of J_k, m",
+       [](PlannerConfig& c, double v) { c.relevance_radius_m = v; }},
+      {"initial_radius_rate_mps", false, "prior radius growth before the first score, m/s",
+       [](PlannerConfig& c, double v) { c.initial_radius_rate_mps = v; }},
+      {"calibrator.alpha", false, "target miscoverage delta (CPI, quantile tracker and ACI)",
+       [](PlannerConfig& c, double v) {
+         c.calibrator.cpi.alpha = v;
+         c.calibrator.quantile_tracker.alpha = v;
+         c.calibrator.aci.alpha = v;
+       }},
+      {"calibrator.cpi.learning_rate", false, "CPI learning rate",
+       [](PlannerConfig& c, double v) { c.calibrator.cpi.learning_rate = v; }},
+      {"calibrator.cpi.k_i", false, "CPI integrator gain K_I, m",
+       [](PlannerConfig& c, double v) { c.calibrator.cpi.k_i = v; }},
+      {"calibrator.cpi.c_sat", false, "CPI saturation constant C_sat",
+       [](PlannerConfig& c, double v) { c.calibrator.cpi.c_sat = v; }},
+  };
+  return keys;
+}
+
+/// Sets the field named `key` (see `planner_override_keys()`) of `config` to `value`. The result
+/// is not validated here: call `config.validate()` once all overrides are applied.
+/// @throws ConfigError (field "PlannerOverride::key") for an unknown key, or (field
+///         "PlannerOverride::value") for a non-finite value or a non-integral value of an
+///         integer field.
+inline void apply_planner_override(PlannerConfig& config, const std::string& key, double value) {
+  for (const PlannerOverrideKey& k : planner_override_keys()) {
+    if (key != k.key) continue;
+    if (!std::isfinite(value))
+      throw ConfigError("PlannerOverride::value", "'" + key + "' must be finite");
+    if (k.integer && (std::trunc(value) != value || std::fabs(value) > 1e9))
+      throw ConfigError("PlannerOverride::value", "'" + key + "' must be an integer");
+    k.set(config, value);
+    return;
+  }
+  throw ConfigError("PlannerOverride::key", "unknown key '" + key + "'");
+}
+
 /// `CoCoNavPlanner<Unicycle>` behind the evaluation interface. The pipeline is rebuilt in every
 /// `reset()` (the robot model comes from the episode), so nothing carries over between episodes.
 class CoCoNavEvalPlanner final : public Planner {

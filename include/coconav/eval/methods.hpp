@@ -23,6 +23,13 @@
 
 namespace coconav::eval {
 
+/// One `--set KEY=VALUE` of the benchmark: a named field of the CoCoNav pipeline's
+/// `PlannerConfig` (keys: `planner_override_keys()` in coconav_planners.hpp).
+struct PlannerOverride {
+  std::string key;     ///< e.g. "certifier.d_safe_m"
+  double value = 0.0;  ///< the new value, in the field's unit
+};
+
 /// Settings shared by every method so that all of them plan with the same step, horizon,
 /// predictor history, robot and limits as the simulator. Add fields freely (with defaults).
 struct MethodOptions {
@@ -35,13 +42,21 @@ struct MethodOptions {
   double desired_speed_mps = 0.6;  ///< cruise speed of the reference, m/s
   double goal_tolerance_m = 0.3;
   RobotLimits limits;
+  /// Applied in order, after the variant's own changes (so `mpc.weights.pedestrian` sets the
+  /// absolute weight, also for quasi-hard), to the `PlannerConfig` of the CoCoNav-family methods
+  /// (`MethodEntry::uses_planner_config`); the baselines ignore them. Values replace the
+  /// evaluation defaults of `evaluation_planner_config()`.
+  std::vector<PlannerOverride> planner_overrides;
 };
 
-/// One registry entry. `reference` marks sanity references that `all` leaves out.
+/// One registry entry. `reference` marks sanity references that `all` leaves out;
+/// `uses_planner_config` marks the CoCoNav-family methods, which apply
+/// `MethodOptions::planner_overrides`.
 struct MethodEntry {
   std::string name;
   std::function<std::unique_ptr<Planner>(const MethodOptions&)> make;
   bool reference = false;
+  bool uses_planner_config = false;
 };
 
 /// All registered methods, in table order.
@@ -54,7 +69,7 @@ inline const std::vector<MethodEntry>& method_registry() {
                    c.desired_speed_mps = o.desired_speed_mps;
                    return std::make_unique<GoalSeekingPlanner>(c);
                  },
-                 true});
+                 true, false});
     // Baselines (paper Table I order), then CoCoNav and its ablations.
     r.push_back({"st-planner",
                  [](const MethodOptions& o) -> std::unique_ptr<Planner> {
@@ -63,7 +78,7 @@ inline const std::vector<MethodEntry>& method_registry() {
                    c.max_tracks = o.max_pedestrians;
                    return std::make_unique<StPlanner>(c);
                  },
-                 false});
+                 false, false});
     r.push_back({"mppi",
                  [](const MethodOptions& o) -> std::unique_ptr<Planner> {
                    MppiPlannerConfig c;
@@ -71,7 +86,7 @@ inline const std::vector<MethodEntry>& method_registry() {
                    c.max_tracks = o.max_pedestrians;
                    return std::make_unique<MppiPlanner>(c);
                  },
-                 false});
+                 false, false});
     r.push_back({"acp-mpc",
                  [](const MethodOptions& o) -> std::unique_ptr<Planner> {
                    AcpMpcPlannerConfig c;
@@ -79,15 +94,18 @@ inline const std::vector<MethodEntry>& method_registry() {
                    c.max_tracks = o.max_pedestrians;
                    return std::make_unique<AcpMpcPlanner>(c);
                  },
-                 false});
+                 false, false});
     const auto coconav_entry = [](CoCoNavVariant v, bool reference) {
       return MethodEntry{to_string(v),
                          [v](const MethodOptions& o) -> std::unique_ptr<Planner> {
-                           return std::make_unique<CoCoNavEvalPlanner>(coconav_variant_config(
+                           CoCoNavEvalConfig c = coconav_variant_config(
                                v, o.horizon, o.history_length, o.max_pedestrians, o.robot_radius_m,
-                               o.desired_speed_mps));
+                               o.desired_speed_mps);
+                           for (const PlannerOverride& p : o.planner_overrides)
+                             apply_planner_override(c.planner, p.key, p.value);
+                           return std::make_unique<CoCoNavEvalPlanner>(c);
                          },
-                         reference};
+                         reference, true};
     };
     r.push_back(coconav_entry(CoCoNavVariant::kCoCoNav, false));
     r.push_back(coconav_entry(CoCoNavVariant::kSoftOnly, false));
@@ -113,6 +131,14 @@ inline bool is_method(const std::string& name) {
   return false;
 }
 
+/// Whether `name` is a registered CoCoNav-family method (one that applies
+/// `MethodOptions::planner_overrides`).
+inline bool uses_planner_config(const std::string& name) {
+  for (const MethodEntry& e : method_registry())
+    if (e.name == name) return e.uses_planner_config;
+  return false;
+}
+
 /// Position of `name` in the registry (table order), or the registry size when unknown.
 inline std::size_t method_rank(const std::string& name) {
   const auto& reg = method_registry();
@@ -121,7 +147,8 @@ inline std::size_t method_rank(const std::string& name) {
   return reg.size();
 }
 
-/// A fresh planner for `name`. @throws std::invalid_argument for an unknown name.
+/// A fresh planner for `name`. @throws std::invalid_argument for an unknown name; ConfigError
+/// (a std::invalid_argument) for an unknown override key or an invalid overridden value.
 inline std::unique_ptr<Planner> make_planner(const std::string& name,
                                              const MethodOptions& options) {
   for (const MethodEntry& e : method_registry())
