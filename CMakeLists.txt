@@ -27,6 +27,7 @@ option(COCONAV_BUILD_BENCHMARKS "Build the CoCoNav benchmarks (needs Google Benc
        ${COCONAV_IS_TOP_LEVEL})
 option(COCONAV_BUILD_HEADER_TESTS "Compile every public header alone (self-containment test)"
        ${COCONAV_IS_TOP_LEVEL})
+option(COCONAV_UNITY_TESTS "Compile the unit-test files in batches (faster full builds)" ON)
 option(COCONAV_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(COCONAV_WITH_CERES "Provide CoCoNav::mpc (needs Ceres)" ON)
 option(COCONAV_WERROR "Treat warnings as errors on CoCoNav's own targets" ${COCONAV_IS_TOP_LEVEL})
@@ -83,8 +84,11 @@ function(coconav_configure_own_target target)
       target_compile_options(${target} PRIVATE -Werror)
     endif()
     if(COCONAV_SANITIZE)
+      # -O1 -g1 after the build type's flags: a third of the compile time of -O2 -g, line
+      # numbers in every report; -UNDEBUG keeps assertions (Eigen's included) on.
       target_compile_options(${target} PRIVATE -fsanitize=address,undefined
-                                               -fno-sanitize-recover=all -fno-omit-frame-pointer)
+                                               -fno-sanitize-recover=all -fno-omit-frame-pointer
+                                               -O1 -g1 -UNDEBUG)
       target_link_options(${target} PRIVATE -fsanitize=address,undefined)
     endif()
   endif()

@@ -4,8 +4,9 @@
 # Steps, in order:
 #   test17   scripts/test.sh                        (Release, C++17, every unit test)
 #   test20   COCONAV_CXX_STANDARD=20 scripts/test.sh
-#   asan     scripts/test.sh with -DCOCONAV_SANITIZE=ON (ASan + UBSan), RelWithDebInfo, without
-#            benchmarks and examples, in build/asan. The allocation-counting test (tests/alloc,
+#   asan     scripts/test.sh with -DCOCONAV_SANITIZE=ON (ASan + UBSan; -O1 -g1, assertions on, see
+#            CMakeLists.txt), without benchmarks and examples, in build/asan.
+#            The allocation-counting test (tests/alloc,
 #            which replaces operator new) cannot run under ASan: its CMake must skip it when
 #            COCONAV_SANITIZE is ON (this step fails early if tests/alloc exists unguarded).
 #   install  scripts/ci_install_test.sh             (find_package and add_subdirectory consumers)

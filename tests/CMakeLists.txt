@@ -16,10 +16,22 @@ function(coconav_add_test_exe name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
 endfunction()
 
+# With COCONAV_UNITY_TESTS (default ON) the test files of one executable are compiled in
+# batches of `batch` files per translation unit: the planner and solver templates are then
+# instantiated and optimised once per batch instead of once per file (the Ceres-linked tests
+# build about 5x faster). Each test file keeps its helpers in a namespace named after the file,
+# so that batching cannot make two files' helpers collide.
+function(coconav_unity_test_exe name batch)
+  if(COCONAV_UNITY_TESTS)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${batch})
+  endif()
+endfunction()
+
 # Every test that needs only Eigen: one executable.
 file(GLOB COCONAV_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp)
 coconav_add_test_exe(coconav_core_tests ${COCONAV_CORE_TEST_SOURCES})
 target_link_libraries(coconav_core_tests PRIVATE CoCoNav::core GTest::gtest_main)
+coconav_unity_test_exe(coconav_core_tests 12)
 
 # Every test that links Ceres (MPC, composition, evaluation): one executable, because Debian's
 # static Ceres makes each linked executable expensive to build.
@@ -31,6 +43,7 @@ if(COCONAV_WITH_CERES)
     # Ceres and Eigen headers dominate the compile time of every test file here.
     target_precompile_headers(coconav_mpc_tests PRIVATE <ceres/ceres.h> <ceres/tiny_solver.h>
                               <Eigen/Core> <gtest/gtest.h> <vector>)
+    coconav_unity_test_exe(coconav_mpc_tests 7)
   endif()
 endif()
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 namespace coconav {
+namespace certify_certifier_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -280,4 +281,5 @@ TEST(Binding, ToString) {
 }
 
 }  // namespace
+}  // namespace certify_certifier_test
 }  // namespace coconav

@@ -8,6 +8,7 @@
 #include "coconav/certify/certifier.hpp"
 
 namespace coconav {
+namespace certify_fuzz_regression_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -75,4 +76,5 @@ TEST(CertifierFuzzRegression, OverflowingDistanceWithHugeRadiusIsNotCertified) {
 }
 
 }  // namespace
+}  // namespace certify_fuzz_regression_test
 }  // namespace coconav

@@ -13,6 +13,7 @@
 #include "coconav/certify/certifier.hpp"
 
 namespace coconav {
+namespace certify_property_test {
 namespace {
 
 struct Scene {
@@ -158,4 +159,5 @@ TEST(CertifierProperty, AgreesWithBruteForceOnRandomScenes) {
 }
 
 }  // namespace
+}  // namespace certify_property_test
 }  // namespace coconav

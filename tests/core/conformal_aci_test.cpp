@@ -11,6 +11,7 @@
 #include "coconav/conformal/aci.hpp"
 
 namespace coconav {
+namespace conformal_aci_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -174,4 +175,5 @@ TEST(AciConfig, ValidateNamesTheField) {
 }
 
 }  // namespace
+}  // namespace conformal_aci_test
 }  // namespace coconav

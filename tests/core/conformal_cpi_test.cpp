@@ -15,6 +15,7 @@
 #include "coconav/conformal/quantile_tracker.hpp"
 
 namespace coconav {
+namespace conformal_cpi_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -408,4 +409,5 @@ TEST(Calibrator, UpdatesAreNoexcept) {
 }
 
 }  // namespace
+}  // namespace conformal_cpi_test
 }  // namespace coconav

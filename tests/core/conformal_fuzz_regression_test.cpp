@@ -9,6 +9,7 @@
 #include "coconav/conformal/cpi.hpp"
 
 namespace coconav {
+namespace conformal_fuzz_regression_test {
 namespace {
 
 TEST(ConformalFuzzRegression, ZeroLearningRateWithOverflowingScoreRangeStaysANumber) {
@@ -72,4 +73,5 @@ TEST(ConformalFuzzRegression, AciLinearQuantileOfExtremeScoresStaysANumber) {
 }
 
 }  // namespace
+}  // namespace conformal_fuzz_regression_test
 }  // namespace coconav

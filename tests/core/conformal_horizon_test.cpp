@@ -13,6 +13,7 @@
 #include "coconav/conformal/horizon_calibrator.hpp"
 
 namespace coconav {
+namespace conformal_horizon_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -159,4 +160,5 @@ TEST(HorizonCalibrator, EveryMethodWorksPerHorizon) {
 }
 
 }  // namespace
+}  // namespace conformal_horizon_test
 }  // namespace coconav

@@ -25,6 +25,7 @@
 #include "coconav/conformal/horizon_calibrator.hpp"
 
 namespace coconav {
+namespace conformal_prop1_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -213,4 +214,5 @@ TEST(Proposition1, DelayedHorizonsObeyTheShiftedBound) {
 }
 
 }  // namespace
+}  // namespace conformal_prop1_test
 }  // namespace coconav

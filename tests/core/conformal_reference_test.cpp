@@ -29,6 +29,7 @@
 #include "core/conformal_trace.hpp"
 
 namespace coconav {
+namespace conformal_reference_test {
 namespace {
 
 using testing::CsvTable;
@@ -229,4 +230,5 @@ TEST(ReferenceRuns, AllTwentyThreeTracesAreListed) {
 }
 
 }  // namespace
+}  // namespace conformal_reference_test
 }  // namespace coconav

@@ -11,6 +11,7 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav {
+namespace contingency_library_test {
 namespace {
 
 // A holonomic robot commanded in acceleration, used to show the customization point; a distinct
@@ -20,14 +21,16 @@ struct HoloRobot : DoubleIntegrator {
 };
 
 }  // namespace
+}  // namespace contingency_library_test
 
 /// Example specialization for an acceleration-commanded model: kSlow drives the velocity towards
 /// s * v0 (v0 = velocity at x_k), kStraightBrake is the model's own stop_control; the turning
 /// brakes are not expressible and are absent.
 template <>
-struct ContingencyPolicy<HoloRobot> {
-  static bool command(const HoloRobot& d, const ContingencyRequest& req, const double* x0,
-                      const double* u_prev, const double* x, int /*t*/, double* u) noexcept {
+struct ContingencyPolicy<contingency_library_test::HoloRobot> {
+  static bool command(const contingency_library_test::HoloRobot& d, const ContingencyRequest& req,
+                      const double* x0, const double* u_prev, const double* x, int /*t*/,
+                      double* u) noexcept {
     const double dt = d.dt();
     switch (req.kind) {
       case ContingencyKind::kHold:
@@ -36,8 +39,12 @@ struct ContingencyPolicy<HoloRobot> {
         u[1] = u_prev[1];
         return true;
       case ContingencyKind::kSlow:
-        u[0] = (req.scale * x0[HoloRobot::kVx] - x[HoloRobot::kVx]) / dt;
-        u[1] = (req.scale * x0[HoloRobot::kVy] - x[HoloRobot::kVy]) / dt;
+        u[0] = (req.scale * x0[contingency_library_test::HoloRobot::kVx] -
+                x[contingency_library_test::HoloRobot::kVx]) /
+               dt;
+        u[1] = (req.scale * x0[contingency_library_test::HoloRobot::kVy] -
+                x[contingency_library_test::HoloRobot::kVy]) /
+               dt;
         return true;
       case ContingencyKind::kStraightBrake:
         d.stop_control(x, u);
@@ -48,6 +55,7 @@ struct ContingencyPolicy<HoloRobot> {
   }
 };
 
+namespace contingency_library_test {
 namespace {
 
 UnicycleConfig unicycle_config() {
@@ -285,4 +293,5 @@ TEST(ContingencyKind, ToString) {
 }
 
 }  // namespace
+}  // namespace contingency_library_test
 }  // namespace coconav

@@ -8,6 +8,7 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav {
+namespace contingency_selection_test {
 namespace {
 
 // Robot at the origin heading +x at v = 1 m/s, u_prev = (1, 0); H = 10 (2 s), dt = 0.2.
@@ -139,4 +140,5 @@ TEST(SelectFallback, InfiniteMarginsRankBySecondaryCost) {
 }
 
 }  // namespace
+}  // namespace contingency_selection_test
 }  // namespace coconav

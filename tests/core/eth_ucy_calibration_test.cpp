@@ -12,6 +12,7 @@
 
 namespace coconav {
 namespace eval {
+namespace eth_ucy_calibration_test {
 namespace {
 
 /// The CPI parameter set used for the ETH/UCY figures (one set for all scenes, horizons and
@@ -54,5 +55,6 @@ TEST_P(EthUcyCalibration, CpiCoverageWithinTwoPointsOfTarget) {
 INSTANTIATE_TEST_SUITE_P(Scenes, EthUcyCalibration, ::testing::Values("eth", "hotel", "zara1"));
 
 }  // namespace
+}  // namespace eth_ucy_calibration_test
 }  // namespace eval
 }  // namespace coconav

@@ -10,6 +10,7 @@
 
 namespace coconav {
 namespace eval {
+namespace eth_ucy_loader_test {
 namespace {
 
 TEST(EthUcyLoader, ParsesFloatIdsTabsSpacesAndGaps) {
@@ -119,5 +120,6 @@ TEST(EthUcyReplay, CountsMaturedScoresAndRunsEmptySteps) {
 }
 
 }  // namespace
+}  // namespace eth_ucy_loader_test
 }  // namespace eval
 }  // namespace coconav

@@ -9,6 +9,7 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav {
+namespace models_dynamics_test {
 namespace {
 
 // A model that forgets stop_control(): must not satisfy the contract.
@@ -208,4 +209,5 @@ TEST(Rollout, FillsStatesControlsAndPositions) {
 }
 
 }  // namespace
+}  // namespace models_dynamics_test
 }  // namespace coconav

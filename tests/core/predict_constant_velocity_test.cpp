@@ -8,6 +8,7 @@
 #include "coconav/predict/predictor.hpp"
 
 namespace coconav {
+namespace predict_constant_velocity_test {
 namespace {
 
 PedestrianObservation ped(TrackId id, double x, double y) {
@@ -119,4 +120,5 @@ TEST(ConstantVelocity, EmptyHistoryIsSuccess) {
 }
 
 }  // namespace
+}  // namespace predict_constant_velocity_test
 }  // namespace coconav

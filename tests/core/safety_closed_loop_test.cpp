@@ -16,6 +16,7 @@
 #include "coconav/safety/safety_filter.hpp"
 
 namespace coconav {
+namespace safety_closed_loop_test {
 namespace {
 
 TEST(SafetyClosedLoop, PathwiseInequalityOfTheoremOneHolds) {
@@ -121,4 +122,5 @@ TEST(SafetyClosedLoop, PathwiseInequalityOfTheoremOneHolds) {
 }
 
 }  // namespace
+}  // namespace safety_closed_loop_test
 }  // namespace coconav

@@ -9,6 +9,7 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav {
+namespace safety_filter_test {
 namespace {
 
 // Same scene as contingency_selection_test: robot at the origin heading +x at 1 m/s, H = 10,
@@ -143,4 +144,5 @@ TEST(Mode, ToString) {
 }
 
 }  // namespace
+}  // namespace safety_filter_test
 }  // namespace coconav

@@ -9,6 +9,7 @@
 #include <vector>
 
 namespace coconav {
+namespace safety_ledger_test {
 namespace {
 
 TEST(LedgerConfig, ValidateNamesTheField) {
@@ -118,4 +119,5 @@ TEST(Violation, IndicatorOfEquationCompactViolation) {
 }
 
 }  // namespace
+}  // namespace safety_ledger_test
 }  // namespace coconav

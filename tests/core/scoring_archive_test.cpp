@@ -9,6 +9,7 @@
 #include <vector>
 
 namespace coconav {
+namespace scoring_archive_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -400,4 +401,5 @@ TEST(ForecastArchive, ResetForgetsEverything) {
 }
 
 }  // namespace
+}  // namespace scoring_archive_test
 }  // namespace coconav

@@ -10,6 +10,7 @@
 #include <vector>
 
 namespace coconav {
+namespace scoring_score_test {
 namespace {
 
 TEST(IndividualError, EuclideanDistance) {
@@ -77,4 +78,5 @@ TEST(JointScore, DominanceHoldsOnRandomInputs) {
 }
 
 }  // namespace
+}  // namespace scoring_score_test
 }  // namespace coconav

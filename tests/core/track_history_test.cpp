@@ -9,6 +9,7 @@
 #include <vector>
 
 namespace coconav {
+namespace track_history_test {
 namespace {
 
 PedestrianObservation ped(TrackId id, double x, double y, double r = 0.25) {
@@ -226,4 +227,5 @@ TEST(TrackHistory, ResetForgetsTimeBase) {
 }
 
 }  // namespace
+}  // namespace track_history_test
 }  // namespace coconav

@@ -6,6 +6,7 @@
 #include "coconav/version.hpp"
 
 namespace coconav {
+namespace types_test {
 namespace {
 
 TEST(Forecast, AddFindAndCapacity) {
@@ -45,4 +46,5 @@ TEST(Version, MatchesMacros) {
 }
 
 }  // namespace
+}  // namespace types_test
 }  // namespace coconav

@@ -10,6 +10,7 @@
 #include "coconav/eval/acp_mpc.hpp"
 
 namespace coconav::eval {
+namespace baselines_acp_mpc_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -274,4 +275,5 @@ TEST(BaselinesAcpMpc, PlannerStopsWhenSurrounded) {
 }
 
 }  // namespace
+}  // namespace baselines_acp_mpc_test
 }  // namespace coconav::eval

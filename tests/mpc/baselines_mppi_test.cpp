@@ -8,6 +8,7 @@
 #include "coconav/eval/mppi.hpp"
 
 namespace coconav::eval {
+namespace baselines_mppi_test {
 namespace {
 
 // Simulated robot: the planning step of the evaluation (0.2 s) with the default limits.
@@ -212,4 +213,5 @@ TEST(BaselinesMppi, PlannerAdapterRunsAnEpisode) {
 }
 
 }  // namespace
+}  // namespace baselines_mppi_test
 }  // namespace coconav::eval

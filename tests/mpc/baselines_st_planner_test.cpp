@@ -9,9 +9,10 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav::eval {
+namespace baselines_st_planner_test {
 namespace {
 
-Unicycle sim_robot() {
+Unicycle st_sim_robot() {
   UnicycleConfig c;
   c.dt_s = 0.2;
   return Unicycle(c);
@@ -42,7 +43,7 @@ TEST(BaselinesStPlanner, PurePursuitConvergesOnStraightPath) {
   std::vector<Vec2> path;
   for (int i = 0; i <= 400; ++i) path.emplace_back(0.1 * i, 0.0);
   const PurePursuit pp;
-  const Unicycle robot = sim_robot();
+  const Unicycle robot = st_sim_robot();
   double x[5] = {0.0, 0.5, 0.0, 0.0, 0.0};
   double max_abs_y_late = 0.0;
   for (int k = 0; k < 100; ++k) {
@@ -80,16 +81,16 @@ TEST(BaselinesStPlanner, PurePursuitLimitsAndTurnInPlace) {
   EXPECT_EQ(e.target, -1);
 }
 
-struct DriveResult {
+struct StDriveResult {
   bool reached = false;
   double min_centre_distance = std::numeric_limits<double>::infinity();
 };
 
-DriveResult drive(SpatiotemporalPlanner& st, const Vec2& goal, const std::vector<Vec2>& start,
-                  const std::vector<Vec2>& vel, int cycles) {
-  const Unicycle robot = sim_robot();
+StDriveResult drive(SpatiotemporalPlanner& st, const Vec2& goal, const std::vector<Vec2>& start,
+                    const std::vector<Vec2>& vel, int cycles) {
+  const Unicycle robot = st_sim_robot();
   double x[5] = {0.0, 0.0, M_PI / 2.0, 0.0, 0.0};
-  DriveResult r;
+  StDriveResult r;
   for (int k = 0; k < cycles; ++k) {
     std::vector<Vec2> now;
     for (std::size_t i = 0; i < start.size(); ++i) now.push_back(start[i] + 0.2 * k * vel[i]);
@@ -111,7 +112,7 @@ DriveResult drive(SpatiotemporalPlanner& st, const Vec2& goal, const std::vector
 TEST(BaselinesStPlanner, ReachesGoalInFreeSpace) {
   // 6 m at the grid speed of 0.625 m/s: about 10 s = 50 cycles; allow 100.
   SpatiotemporalPlanner st;
-  const DriveResult r = drive(st, Vec2(0.0, 6.0), {}, {}, 100);
+  const StDriveResult r = drive(st, Vec2(0.0, 6.0), {}, {}, 100);
   EXPECT_TRUE(r.reached);
   EXPECT_TRUE(st.result().reached_target);
 }
@@ -119,7 +120,7 @@ TEST(BaselinesStPlanner, ReachesGoalInFreeSpace) {
 TEST(BaselinesStPlanner, AvoidsStaticPedestrianOnTheLine) {
   // Contact at a centre distance of 0.35 + 0.25 = 0.6 m; the planner inflates by 0.1 m more.
   SpatiotemporalPlanner st;
-  const DriveResult r = drive(st, Vec2(0.0, 6.0), {Vec2(0.0, 3.0)}, {Vec2::Zero()}, 150);
+  const StDriveResult r = drive(st, Vec2(0.0, 6.0), {Vec2(0.0, 3.0)}, {Vec2::Zero()}, 150);
   EXPECT_TRUE(r.reached);
   EXPECT_GT(r.min_centre_distance, 0.6);
 }
@@ -127,7 +128,7 @@ TEST(BaselinesStPlanner, AvoidsStaticPedestrianOnTheLine) {
 TEST(BaselinesStPlanner, AvoidsCrossingPedestrian) {
   // A pedestrian crossing the line at 0.6 m/s, timed to meet the robot near (0, 3).
   SpatiotemporalPlanner st;
-  const DriveResult r = drive(st, Vec2(0.0, 6.0), {Vec2(-3.0, 3.0)}, {Vec2(0.6, 0.0)}, 150);
+  const StDriveResult r = drive(st, Vec2(0.0, 6.0), {Vec2(-3.0, 3.0)}, {Vec2(0.6, 0.0)}, 150);
   EXPECT_TRUE(r.reached);
   EXPECT_GT(r.min_centre_distance, 0.6);
 }
@@ -182,7 +183,7 @@ TEST(BaselinesStPlanner, AdapterRunsAnEpisode) {
   StaticObstacles obstacles;
   ctx.obstacles = &obstacles;
   planner.reset(ctx);
-  const Unicycle robot = sim_robot();
+  const Unicycle robot = st_sim_robot();
   double x[5] = {0.0, 0.0, M_PI / 2.0, 0.0, 0.0};
   bool reached = false;
   for (int k = 0; k < 100 && !reached; ++k) {
@@ -205,4 +206,5 @@ TEST(BaselinesStPlanner, AdapterRunsAnEpisode) {
 }
 
 }  // namespace
+}  // namespace baselines_st_planner_test
 }  // namespace coconav::eval

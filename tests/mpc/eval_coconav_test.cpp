@@ -13,6 +13,7 @@
 #include "coconav/eval/runner.hpp"
 #include "coconav/eval/scenarios.hpp"
 
+namespace eval_coconav_test {
 namespace {
 
 using coconav::eval::CoCoNavEvalConfig;
@@ -197,3 +198,4 @@ TEST(EvalCoCoNav, LedgerSummaryIsConsistent) {
 }
 
 }  // namespace
+}  // namespace eval_coconav_test

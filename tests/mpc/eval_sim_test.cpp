@@ -27,6 +27,7 @@ using coconav::PedestrianObservation;
 using coconav::StaticObstacles;
 using coconav::Vec2;
 
+namespace eval_sim_test {
 namespace {
 
 ev::Pedestrian make_ped(coconav::TrackId id, Vec2 p, Vec2 goal, double speed) {
@@ -47,6 +48,9 @@ bool same_metrics(const ev::EpisodeResult& a, const ev::EpisodeResult& b) {
 }
 
 }  // namespace
+}  // namespace eval_sim_test
+using eval_sim_test::make_ped;
+using eval_sim_test::same_metrics;
 
 TEST(SocialForce, ConfigValidation) {
   ev::SocialForceConfig c;

@@ -7,6 +7,7 @@
 #include "coconav/models/unicycle.hpp"
 
 namespace coconav {
+namespace models_dynamics_check_test {
 namespace {
 
 TEST(DynamicsCheck, UnicycleJetJacobianMatchesFiniteDifferences) {
@@ -60,4 +61,5 @@ TEST(DynamicsCheck, DetectsAWrongJacobian) {
 }
 
 }  // namespace
+}  // namespace models_dynamics_check_test
 }  // namespace coconav

@@ -14,6 +14,7 @@
 #include "mpc/mpc_test_scenarios.hpp"
 
 namespace coconav {
+namespace mpc_soft_mpc_test {
 namespace {
 
 constexpr int kH = 12;
@@ -409,4 +410,5 @@ TEST(SoftMpcConfig, ValidateNamesTheField) {
 }
 
 }  // namespace
+}  // namespace mpc_soft_mpc_test
 }  // namespace coconav

@@ -14,6 +14,7 @@
 #include "coconav/planner.hpp"
 
 namespace coconav {
+namespace planner_config_test {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
@@ -389,4 +390,5 @@ TEST(StageConfigs, SizesOfStandAloneStages) {
 }
 
 }  // namespace
+}  // namespace planner_config_test
 }  // namespace coconav

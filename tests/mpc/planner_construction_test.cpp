@@ -5,6 +5,7 @@
 #include "coconav/planner.hpp"
 
 namespace coconav {
+namespace planner_construction_test {
 namespace {
 
 TEST(PlannerConstruction, PredictorWithAnotherHorizonIsAConfigurationError) {
@@ -26,4 +27,5 @@ TEST(PlannerConstruction, PredictorWithAnotherHorizonIsAConfigurationError) {
 }
 
 }  // namespace
+}  // namespace planner_construction_test
 }  // namespace coconav

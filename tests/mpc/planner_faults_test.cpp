@@ -14,6 +14,7 @@
 #include "mpc/planner_test_support.hpp"
 
 namespace coconav {
+namespace planner_faults_test {
 namespace {
 
 using testing::deterministic_config;
@@ -143,4 +144,5 @@ TEST(PlannerFaults, ResetClearsTheTally) {
 }
 
 }  // namespace
+}  // namespace planner_faults_test
 }  // namespace coconav

@@ -17,6 +17,7 @@
 #include "mpc/planner_test_support.hpp"
 
 namespace coconav {
+namespace planner_hostile_test {
 namespace {
 
 using testing::HostilePredictor;
@@ -324,4 +325,5 @@ TEST(PlannerHostile, NonFiniteReferenceAndObstacles) {
 }
 
 }  // namespace
+}  // namespace planner_hostile_test
 }  // namespace coconav

@@ -20,9 +20,10 @@
 #include "mpc/planner_test_support.hpp"
 
 namespace coconav {
+namespace planner_theorem1_test {
 namespace {
 
-using Planner = CoCoNavPlanner<Unicycle>;
+using Theorem1Planner = CoCoNavPlanner<Unicycle>;
 
 struct Ped {
   TrackId id = 0;
@@ -55,7 +56,7 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
   // integrator gain): the robot then drives certified most of the time, so that violations
   // happen after certified steps and the inequality has to be carried by e and B, not by N.
   const PlannerConfig config = testing::deterministic_config();
-  Planner planner(robot, ConstantVelocityPredictor{}, config);
+  Theorem1Planner planner(robot, ConstantVelocityPredictor{}, config);
   const double dt = robot.dt();
   const double rr = config.certifier.robot_radius_m;
   const double d_safe = config.certifier.d_safe_m;
@@ -77,7 +78,7 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
   for (std::size_t j = 0; j < peds.size(); ++j) spawn(peds[j], next_id++, j < 2);
   std::vector<TrackId> retired;  // ids of pedestrians that left, for reuse
 
-  Planner::Input in;
+  Theorem1Planner::Input in;
   in.state << 0.0, -6.0, 1.5707963267948966, 0.0, 0.0;
   in.reference.goal = Vec2(0.0, 6.0);
   in.reference.desired_speed_mps = 0.8;
@@ -90,7 +91,7 @@ void run_episode(std::uint32_t seed, int steps, Totals* totals) {
     for (const Ped& q : peds)
       if (q.hidden_for == 0) observed.push_back({q.id, q.p, 0.25});
     in.time_s = k * dt;
-    const Planner::Report& r = planner.step(in);
+    const Theorem1Planner::Report& r = planner.step(in);
 
     ASSERT_FALSE(r.mode == Mode::kNominal && !r.selected.certified) << "k=" << k;
     ASSERT_TRUE(r.command.allFinite()) << "k=" << k;
@@ -195,4 +196,5 @@ TEST(PlannerTheorem1, PathwiseInequalityWithAdversarialPedestrians) {
 }
 
 }  // namespace
+}  // namespace planner_theorem1_test
 }  // namespace coconav
