@@ -5,6 +5,7 @@
 // from a small range: duplicates and reuse; positions anywhere, NaN included), obstacles and
 // the goal. The robot follows the model with the returned command. Aborts if an uncertified
 // nominal is executed, a command is not finite, or the report contradicts itself.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -34,15 +35,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pc.max_pedestrians = in.ConsumeIntegralInRange<int>(0, 12);
   pc.history_length = in.ConsumeIntegralInRange<int>(0, 8);
   pc.relevance_radius_m = in.ConsumeBool() ? 5.0 : mostly_in(in, 0.0, 20.0);
-  // Theorem 1 assumes the relevance radius exceeds d_safe + R_r + R_j + (pedestrian + robot
-  // speed) dt (docs/guarantees.md). Below 3 m that can fail with the walkers here (R_j <= 0.6,
-  // steps <= 0.3 m): the pathwise inequality is then not checked.
-  const bool radius_condition = pc.relevance_radius_m >= 3.0;
   pc.initial_radius_rate_mps = in.ConsumeBool() ? 0.3 : mostly_in(in, 0.0, 1.0);
   pc.calibrator.method =
       static_cast<coconav::CalibratorMethod>(in.ConsumeIntegralInRange<int>(0, 2));
   pc.certifier.d_safe_m = in.ConsumeBool() ? 0.1 : mostly_in(in, 0.0, 0.5);
   pc.verify = true;
+  // Theorem 1 assumes the relevance radius exceeds d_safe + R_r + R_j + (pedestrian + robot
+  // speed) dt (docs/guarantees.md): relevance is judged on centre distances, so a pedestrian
+  // whose body radius leaves less than one step's reach inside the relevance radius can violate
+  // the clearance without being in J_k. Walkers step at most 0.2 * sqrt(2) < 0.3 m per cycle.
+  // The condition is evaluated every cycle with the walkers' current radii; where it fails the
+  // pathwise inequality is not checked.
+  const double reach_without_body =
+      pc.certifier.d_safe_m + pc.certifier.robot_radius_m + 0.3 + uc.v_max_mps * uc.dt_s;
   // Bounded work per cycle, and no wall clock: the run is reproducible from the bytes.
   pc.mpc.max_iterations = in.ConsumeIntegralInRange<int>(0, 4);
   pc.mpc.time_budget_s = std::numeric_limits<double>::infinity();
@@ -88,6 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   bool previous_tampered = false;
   bool previous_broken = false;
   bool previous_followed = true;
+  bool previous_radius_condition = false;
 
   while (in.remaining_bytes() > 0 && cycles < 40) {
     switch (in.ConsumeIntegralInRange<int>(0, 15)) {
@@ -197,7 +203,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // robot follows the planner's model; a tampered state at k-1 or k breaks that assumption
     // (the planner planned from, or judged V at, a state the robot was not in).
     const bool model_followed = !tampered && !previous_tampered && previous_followed;
-    const bool assumptions = radius_condition && !assumption_broken && !previous_broken;
+    double largest_body_m = 0.0;
+    for (const Walker& w : walkers) largest_body_m = std::max(largest_body_m, w.radius_m);
+    const bool radius_condition =
+        pc.relevance_radius_m >= reach_without_body + largest_body_m;  // false if any is NaN
+    const bool assumptions =
+        radius_condition && previous_radius_condition && !assumption_broken && !previous_broken;
     if (r.k > 0 && model_followed && assumptions) {
       const int rhs =
           (r.miss_one_step ? 1 : 0) + (r.perception_exception ? 1 : 0) + (previous_n ? 1 : 0);
@@ -224,6 +235,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (previous_followed) input.state = next;
     previous_tampered = tampered;
     previous_broken = assumption_broken;
+    previous_radius_condition = radius_condition;
   }
   const coconav::LedgerReport rep = planner->ledger().report();
   COCONAV_FUZZ_CHECK(rep.nominal + rep.contingency + rep.braking == rep.steps);

@@ -6,6 +6,8 @@
 # $build/artifacts/<target>/ (turn each one into a regression test in tests/).
 # Usage: scripts/ci_fuzz.sh [target ...]     (default: every target)
 # Env:   COCONAV_FUZZ_SECONDS   seconds per target (default 60)
+#        COCONAV_FUZZ_SEED      libFuzzer -seed (default 0: a random seed, printed in the log);
+#                               .ci/run fixes it so that a CI failure can be replayed
 #        COCONAV_FUZZ_BUILD_DIR build directory (default build/fuzz)
 #        COCONAV_JOBS           parallel build jobs (default 2)
 set -euo pipefail
@@ -33,7 +35,7 @@ for t in "${targets[@]}"; do
   rm -rf "$work" && mkdir -p "$work" "$artifacts"
   cp fuzz/corpus/"$t"/* "$work"/
   echo "== $t: ${seconds}s"
-  if ! "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
+  if ! "$build/fuzz/$t" -seed="${COCONAV_FUZZ_SEED:-0}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
       -print_final_stats=1 -artifact_prefix="$artifacts/" "$work" > "$build/$t.log" 2>&1; then
     echo "FAILED: $t (log: $build/$t.log, inputs: $artifacts/)" >&2
     tail -n 40 "$build/$t.log" >&2
