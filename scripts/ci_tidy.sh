@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # clang-tidy-14 with the repository's .clang-tidy (every finding is an error).
-# Default scope: every Eigen-only public header, analysed through the generated translation unit
-# tests/headers' all_core.cpp, which includes them all (one parse of Eigen instead of one per
-# header keeps the run to about a minute on 2 cores). Diagnostics are reported for headers
-# under include/coconav only (HeaderFilterRegex).
-# COCONAV_TIDY_SCOPE=all instead runs on every translation unit of the build (tests, examples,
-# Ceres-dependent headers; slow: several seconds of CPU per file).
+# Default scope: every public header (Eigen-only and Ceres-dependent), analysed through the
+# generated translation unit tests/headers' all.cpp, which includes them all (one parse of
+# Eigen and Ceres instead of one per header keeps the run to about a minute on 2 cores).
+# Diagnostics are reported for headers under include/coconav only (HeaderFilterRegex).
+# COCONAV_TIDY_SCOPE=all instead runs on every translation unit of the build (tests, examples;
+# slow: several seconds of CPU per file).
 # Only configures (no build): compile_commands.json and the generated TUs come from CMake.
 # Usage: scripts/ci_tidy.sh      (build dir: build/tidy, COCONAV_TIDY_BUILD_DIR to change)
 set -euo pipefail
@@ -23,9 +23,9 @@ if [ "$scope" = all ]; then
   mapfile -t files < <(sed -nE 's/^ *"file": "(.*)",?$/\1/p' "$build/compile_commands.json" |
     LC_ALL=C sort -u)
 else
-  files=("$build/tests/headers/tu/all_core.cpp")
-  [ -f "${files[0]}" ] || { echo "missing ${files[0]} (no Eigen-only headers?)" >&2; exit 1; }
-  echo "tidy: $(grep -c '^#include' "${files[0]}") Eigen-only headers through ${files[0]}"
+  files=("$build/tests/headers/tu/all.cpp")
+  [ -f "${files[0]}" ] || { echo "missing ${files[0]} (header tests not generated?)" >&2; exit 1; }
+  echo "tidy: $(grep -c '^#include' "${files[0]}") public headers through ${files[0]}"
 fi
 log="$(mktemp /tmp/coconav-tidy.XXXXXX)"
 trap 'rm -f "$log"' EXIT

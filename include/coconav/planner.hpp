@@ -521,7 +521,7 @@ class CoCoNavPlanner {
   void invalidate_forecast() noexcept {
     forecast_.clear();
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    const int n = history_.size() > 0 ? history_.size() : 1;
+    const int n = !history_.empty() ? history_.size() : 1;
     for (int i = 0; i < n && i < forecast_.capacity(); ++i) {
       const int j = forecast_.add(i < history_.size() ? history_.id(i) : -1, 0.0);
       for (int tau = 1; tau <= config_.horizon; ++tau) forecast_.at(j, tau) = Vec2(nan, nan);

@@ -18,6 +18,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -206,6 +207,12 @@ inline double sigmoid(double z) noexcept {
 /// Smoothing of Euclidean norms so that their gradient stays finite at 0 (metres).
 inline constexpr double kNormEpsilonM = 1e-6;
 
+/// Index `stride * row + col` of a row-major array, computed in std::size_t.
+inline std::size_t flat_index(int stride, int row, int col) noexcept {
+  return static_cast<std::size_t>(stride) * static_cast<std::size_t>(row) +
+         static_cast<std::size_t>(col);
+}
+
 }  // namespace detail
 
 /// The soft MPC objective as a stacked least-squares residual over the control sequence
@@ -239,7 +246,7 @@ class SoftMpcObjective {
     positions_.assign(static_cast<std::size_t>(h) + 1, Vec2::Zero());
     sens_.setZero(kNx, n_);
     sens_next_.setZero(kNx, n_);
-    pos_sens_.setZero(2 * (h + 1), n_);
+    pos_sens_.setZero(2 * (Eigen::Index{h} + 1), n_);
     jacobian_.setZero(num_residuals_, n_);
     reference_.assign(static_cast<std::size_t>(h) + 1, Vec2::Zero());
     q_pen_.assign(static_cast<std::size_t>(h), 0.0);
@@ -292,10 +299,11 @@ class SoftMpcObjective {
     if (!ref.goal.allFinite() || !std::isfinite(ref.desired_speed_mps) ||
         ref.desired_speed_mps < 0.0)
       return MpcStatus::kNonFiniteInput;
-    if (u_prev != nullptr)
+    if (u_prev != nullptr) {
       for (int i = 0; i < kNu; ++i)
         if (!std::isfinite(u_prev[i])) return MpcStatus::kNonFiniteInput;
-    if (forecast.size() > 0 && forecast.horizon() < h) return MpcStatus::kInvalidInput;
+    }
+    if (!forecast.empty() && forecast.horizon() < h) return MpcStatus::kInvalidInput;
     for (int tau = 1; tau <= h; ++tau) {
       const double q = q_eff[tau - 1];
       if (std::isnan(q) || q == -std::numeric_limits<double>::infinity())
@@ -323,9 +331,10 @@ class SoftMpcObjective {
     const Vec2 to_goal = ref.goal - p0;
     const double dist = to_goal.norm();
     const Vec2 dir = dist > 1e-9 ? Vec2(to_goal / dist) : Vec2::Zero();
-    for (int tau = 0; tau <= h; ++tau)
+    for (int tau = 0; tau <= h; ++tau) {
       reference_[static_cast<std::size_t>(tau)] =
           p0 + std::min(dist, ref.desired_speed_mps * dyn_.dt() * tau) * dir;
+    }
     v_ref_ = ref.desired_speed_mps * std::min(1.0, dist / config_.goal_slowdown_radius_m);
 
     // Pedestrians: keep the max_pedestrians nearest to p0 at tau = 1 (replace-the-farthest).
@@ -343,9 +352,10 @@ class SoftMpcObjective {
       ++ignored_peds_;
       if (cap == 0) continue;
       int far = 0;
-      for (int i = 1; i < num_peds_; ++i)
+      for (int i = 1; i < num_peds_; ++i) {
         if (ped_dist_[static_cast<std::size_t>(i)] > ped_dist_[static_cast<std::size_t>(far)])
           far = i;
+      }
       if (dj < ped_dist_[static_cast<std::size_t>(far)]) {
         ped_index_[static_cast<std::size_t>(far)] = j;
         ped_dist_[static_cast<std::size_t>(far)] = dj;
@@ -390,12 +400,12 @@ class SoftMpcObjective {
     int row = term_offset(MpcTerm::kGoalTracking);
     for (int tau = 1; tau <= h; ++tau, row += 2) {
       r.segment<2>(row) = sw_goal_ * (pos(tau) - reference_[static_cast<std::size_t>(tau)]);
-      if (want_j) jac.middleRows(row, 2) = sw_goal_ * pos_sens_.middleRows(2 * tau, 2);
+      if (want_j) jac.middleRows(row, 2) = sw_goal_ * pos_sens_.middleRows(pos_row(tau), 2);
     }
     // Terminal: sqrt(w_T) (p_H - r_H).
     row = term_offset(MpcTerm::kTerminal);
     r.segment<2>(row) = sw_terminal_ * (pos(h) - reference_[static_cast<std::size_t>(h)]);
-    if (want_j) jac.middleRows(row, 2) = sw_terminal_ * pos_sens_.middleRows(2 * h, 2);
+    if (want_j) jac.middleRows(row, 2) = sw_terminal_ * pos_sens_.middleRows(pos_row(h), 2);
     // Speed: sqrt(w_v) (||p_tau - p_{tau-1}||_eps / dt - v_ref).
     row = term_offset(MpcTerm::kSpeed);
     const double inv_dt = 1.0 / dyn_.dt();
@@ -405,8 +415,8 @@ class SoftMpcObjective {
       r[row] = sw_speed_ * (n * inv_dt - v_ref_);
       if (want_j) {
         const Vec2 g = sw_speed_ * inv_dt * e / n;
-        jac.row(row) = g.transpose() *
-                       (pos_sens_.middleRows(2 * tau, 2) - pos_sens_.middleRows(2 * tau - 2, 2));
+        jac.row(row) = g.transpose() * (pos_sens_.middleRows(pos_row(tau), 2) -
+                                        pos_sens_.middleRows(pos_row(tau - 1), 2));
       }
     }
     // Control effort: sqrt(w_u) u_t.
@@ -433,7 +443,7 @@ class SoftMpcObjective {
     if constexpr (has_applied_control_v<Dynamics>) {
       row = term_offset(MpcTerm::kSaturation);
       for (int c = 0; c < n_; ++c) r[row + c] = sw_sat_ * sat_residual(c);
-      if (want_j) jac.middleRows(row, n_) = sw_sat_ * sat_jacobian_();
+      if (want_j) jac.middleRows(row, n_) = sw_sat_ * sat_jacobian();
     }
     // Pedestrians, discs, segments: one row per (term, tau), r = sqrt(sum_j rho_j^2) with
     // rho = sqrt(w) s softplus((m - d)/s); r^2 = sum_j psi(d_j) exactly.
@@ -522,7 +532,7 @@ class SoftMpcObjective {
     const double value = std::sqrt(acc.sum_sq);
     r[row] = value;
     if (want_j && value > 1e-150)
-      jac.row(row) = (acc.grad / value).transpose() * pos_sens_.middleRows(2 * tau, 2);
+      jac.row(row) = (acc.grad / value).transpose() * pos_sens_.middleRows(pos_row(tau), 2);
   }
 
   static Vec2 closest_on_segment(const Vec2& p, const Vec2& a, const Vec2& b) noexcept {
@@ -534,6 +544,8 @@ class SoftMpcObjective {
   }
 
   Vec2 pos(int tau) const noexcept { return positions_[static_cast<std::size_t>(tau)]; }
+  /// First row of dp_tau/dU in pos_sens_.
+  static Eigen::Index pos_row(int tau) noexcept { return Eigen::Index{2} * tau; }
   Vec2& ped(int i, int tau) noexcept {
     return ped_pos_[static_cast<std::size_t>(i) * static_cast<std::size_t>(horizon_) +
                     static_cast<std::size_t>(tau - 1)];
@@ -543,7 +555,7 @@ class SoftMpcObjective {
                     static_cast<std::size_t>(tau - 1)];
   }
   double sat_residual(int c) const noexcept { return sat_(c); }
-  const Eigen::MatrixXd& sat_jacobian_() const noexcept { return sat_jac_; }
+  const Eigen::MatrixXd& sat_jacobian() const noexcept { return sat_jac_; }
 
   /// Single-shooting roll-out of U from x0; with `want_j`, the sensitivities
   /// S_t = dx_t/dU (S_{t+1} = A_t S_t + B_t E_t) and dp_t/dU = (dP/dx) S_t.
@@ -559,7 +571,7 @@ class SoftMpcObjective {
     }
     for (int t = 0; t < h; ++t) {
       const double* xt = states_.col(t).data();
-      const double* ut = u + kNu * t;
+      const double* ut = u + static_cast<std::ptrdiff_t>(kNu) * t;
       if (!want_j) {
         dyn_.template step<double>(xt, ut, states_.col(t + 1).data());
         if constexpr (has_applied_control_v<Dynamics>) {
@@ -602,14 +614,15 @@ class SoftMpcObjective {
         JetPos xp[kNx];
         for (int i = 0; i < kNx; ++i) xp[i] = JetPos(xn[i].a, i);
         const Eigen::Matrix<JetPos, 2, 1> pj = dyn_.template position<JetPos>(xp);
-        for (int a = 0; a < 2; ++a)
+        for (int a = 0; a < 2; ++a) {
           for (int c = 0; c < cols + kNu; ++c) {
             double acc = 0.0;
             for (int k = 0; k < kNx; ++k) acc += pj[a].v[k] * sens_(k, c);
             pos_sens_(2 * (t + 1) + a, c) = acc;
           }
+        }
       }
-      positions_[static_cast<std::size_t>(t + 1)] =
+      positions_[static_cast<std::size_t>(t) + 1] =
           dyn_.template position<double>(states_.col(t + 1).data());
     }
   }
@@ -688,9 +701,12 @@ class TinyBackendBase {
 template <class Objective, int P>
 struct TinyFunction {
   using Scalar = double;
+  // The names below are ceres::TinySolver's interface.
+  // NOLINTBEGIN(readability-identifier-naming)
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = P };
   int NumResiduals() const { return objective->num_residuals(); }
   int NumParameters() const { return P; }
+  // NOLINTEND(readability-identifier-naming)
   bool operator()(const double* z, double* residuals, double* jacobian) const {
     const int n = objective->num_parameters();
     const int nr = objective->num_residuals();
@@ -779,12 +795,13 @@ class TinyBackend final : public TinyBackendBase<Objective> {
     result.final_cost = s.final_cost;
     const bool hit_max = s.status == Solver::HIT_MAX_ITERATIONS;
     result.iterations = hit_max ? cfg.max_iterations : std::max(0, s.iterations);
-    if (!std::isfinite(s.final_cost))
+    if (!std::isfinite(s.final_cost)) {
       result.status = MpcStatus::kFailed;
-    else if (budget_hit)
+    } else if (budget_hit) {
       result.status = MpcStatus::kTimeBudget;
-    else
+    } else {
       result.status = hit_max ? MpcStatus::kIterationLimit : MpcStatus::kConverged;
+    }
     for (int i = 0; i < n_; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       u[i] = box.bounded[k] ? box.center[k] + box.half[k] * std::sin(z_[i]) : z_[i];
@@ -935,11 +952,12 @@ class SoftMpc {
     u_.assign(static_cast<std::size_t>(n_), 0.0);
     warm_.assign(static_cast<std::size_t>(n_), 0.0);
     rollout_.resize(horizon_, kNx, kNu);
-    if (config.backend == MpcBackend::kTiny)
+    if (config.backend == MpcBackend::kTiny) {
       tiny_ = detail::make_tiny_backend<Objective, kNu>(horizon_, objective_.num_residuals());
-    else
+    } else {
       problem_ = std::make_unique<detail::ProblemBackend<Objective>>(&objective_, lower_.data(),
                                                                      upper_.data());
+    }
   }
 
   SoftMpc(const SoftMpc&) = delete;  // the Ceres problem points into this object
@@ -973,19 +991,21 @@ class SoftMpc {
     // Initial guess: previous solution shifted by one step (last control repeated), else u_prev
     // repeated, else the centre of the box; always clamped into the box.
     report_.warm_started = has_warm_;
-    for (int t = 0; t < horizon_; ++t)
+    for (int t = 0; t < horizon_; ++t) {
       for (int i = 0; i < kNu; ++i) {
-        const std::size_t k = static_cast<std::size_t>(kNu * t + i);
+        const std::size_t k = detail::flat_index(kNu, t, i);
         double v;
-        if (has_warm_)
-          v = warm_[static_cast<std::size_t>(kNu * std::min(t + 1, horizon_ - 1) + i)];
-        else if (u_prev != nullptr)
+        if (has_warm_) {
+          v = warm_[detail::flat_index(kNu, std::min(t + 1, horizon_ - 1), i)];
+        } else if (u_prev != nullptr) {
           v = u_prev[i];
-        else
+        } else {
           v = box_.bounded[k] ? box_.center[k] : 0.0;
+        }
         u_[k] = std::clamp(v, std::isfinite(lower_[k]) ? lower_[k] : -1e300,
                            std::isfinite(upper_[k]) ? upper_[k] : 1e300);
       }
+    }
     if (forced_failure_) {
       report_.status = MpcStatus::kFailed;
       report_.usable = false;
@@ -1002,9 +1022,10 @@ class SoftMpc {
     report_.final_cost = res.final_cost;
     bool finite = res.status != MpcStatus::kFailed;
     for (int c = 0; c < n_ && finite; ++c) finite = std::isfinite(u_[static_cast<std::size_t>(c)]);
-    if (finite)
+    if (finite) {
       finite = coconav::rollout(objective_.dynamics(), objective_.x0(), u_.data(), rollout_) &&
                rollout_.all_finite();
+    }
     if (finite) {
       // Re-evaluate at U* for the violations (positions identical to rollout_).
       objective_.evaluate(u_.data(), residual_scratch(), nullptr);
