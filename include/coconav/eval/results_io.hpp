@@ -87,9 +87,13 @@ std::string json_int_array(const std::vector<T>& v) {
 }
 
 inline std::string json_double_array(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + json_number(v[i]);
-  return s + "]";
+  std::string s = "[";  // piecewise, as above
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ',';
+    s += json_number(v[i]);
+  }
+  s += ']';
+  return s;
 }
 
 inline std::string b(bool v) { return v ? "true" : "false"; }
