@@ -69,6 +69,7 @@ struct HasSolveFrom<N, std::void_t<decltype(std::declval<N&>().solve_from(
 inline CertifierConfig composition_certifier_defaults() noexcept {
   CertifierConfig c;
   c.pedestrian_horizon = 3;
+  c.obstacle_recovery = true;
   return c;
 }
 /// ContingencyConfig of the `coconav` composition: the paper's library plus the evasive members.
@@ -84,6 +85,7 @@ inline SoftMpcConfig composition_mpc_defaults() noexcept { return SoftMpcConfig{
 inline SafetyFilterConfig composition_filter_defaults() noexcept {
   SafetyFilterConfig f;
   f.braking_continuation = true;
+  f.continuation_rule = ContinuationRule::kPreferred;
   f.fallback = FallbackRule::kLeastViolating;
   return f;
 }
@@ -178,6 +180,9 @@ struct PlannerConfig {
     detail::require(
         filter.fallback == FallbackRule::kBrake || filter.fallback == FallbackRule::kLeastViolating,
         "PlannerConfig::filter.fallback", "unknown fallback rule");
+    detail::require(filter.continuation_rule == ContinuationRule::kRequired ||
+                        filter.continuation_rule == ContinuationRule::kPreferred,
+                    "PlannerConfig::filter.continuation_rule", "unknown continuation rule");
     calibrator.validate();
     certifier.validate();
     contingency.validate();
@@ -451,8 +456,9 @@ class CoCoNavPlanner {
     // Restart of the relaxed planner from the selected roll-out (a second initial guess).
     if constexpr (detail::HasSolveFrom<NominalPlanner>::value) {
       if (config_.verify && config_.nominal_restarts > 0 && forecast_ok &&
-          d.mode != Mode::kNominal && r.faults.observations_rejected == 0 &&
-          !r.faults.deadline_exceeded && chosen->controls.allFinite()) {
+          !(d.mode == Mode::kNominal && d.continuation_certified) &&
+          r.faults.observations_rejected == 0 && !r.faults.deadline_exceeded &&
+          chosen->controls.allFinite()) {
         r.restarted = true;
         r.restart_solver =
             nominal_.solve_from(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles,

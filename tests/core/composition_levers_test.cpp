@@ -250,6 +250,133 @@ TEST(Fallback, OfferedNominalReplacesAContingencyOnlyWhenCertified) {
   EXPECT_EQ(&f.selected(), &slow);
 }
 
+// A pedestrian walking head-on at 1.5 m/s from 2 m ahead: with H_c = 1 the straight roll-out is
+// certified on its own, but wherever the robot brakes to a stop on the line, the walker arrives
+// there; no member of the paper's library has a certified continuation either.
+struct HeadOn : Scene {
+  HeadOn() {
+    const int j = forecast.add(9, 0.25);
+    for (int tau = 1; tau <= kH; ++tau) forecast.at(j, tau) = Vec2(2.0 - 0.3 * tau, 0.0);
+  }
+};
+
+TEST(ContinuationRule, PreferredFallsBackToTheCertifiersOwnVerdict) {
+  HeadOn s;
+  CertifierConfig cc;
+  cc.pedestrian_horizon = 1;
+  const Certifier cert(cc);
+  ContingencyLibrary<Unicycle> lib(s.dyn, ContingencyConfig{}, kH);
+  lib.generate(s.x0, s.u_prev);
+  const Rollout z = s.straight(1.0);
+  ASSERT_TRUE(cert.certify(z, s.forecast, s.q.data(), s.obstacles).certified);
+  SafetyFilterConfig required;
+  required.braking_continuation = true;
+  SafetyFilterConfig preferred = required;
+  preferred.continuation_rule = ContinuationRule::kPreferred;
+  SafetyFilter<Unicycle> a(required, kH), b(preferred, kH);
+  for (int i = 0; i < lib.size(); ++i)
+    ASSERT_FALSE(
+        a.certify(lib.candidate(i), lib, cert, s.forecast, s.q.data(), s.obstacles).certified)
+        << to_string(lib.kind(i));
+  const FilterDecision da = a.select(&z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_TRUE(da.no_certified_action);
+  EXPECT_FALSE(da.continuation_certified);
+  const FilterDecision db = b.select(&z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_EQ(db.mode, Mode::kNominal);
+  EXPECT_FALSE(db.no_certified_action);  // Theorem 1 needs only the certifier's verdict
+  EXPECT_FALSE(db.continuation_certified);
+  EXPECT_TRUE(db.selected.certified);
+  EXPECT_EQ(&b.selected(), &z);
+  // Without a nominal, the weak tier takes the library's rule with the certifier alone.
+  const FilterDecision dn = b.select(nullptr, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  const FallbackSelection ref = select_fallback(lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_EQ(dn.no_certified_action, !ref.certificate.certified);
+  EXPECT_EQ(dn.candidate, ref.candidate);
+  EXPECT_FALSE(dn.continuation_certified);
+}
+
+TEST(ContinuationRule, StrongTierStillWinsAndIsReported) {
+  Scene far;  // nothing near: the nominal and its continuation are certified
+  far.still_pedestrian(8.0, 3.0);
+  CertifierConfig cc;
+  cc.pedestrian_horizon = 1;
+  const Certifier cert(cc);
+  ContingencyLibrary<Unicycle> lib(far.dyn, ContingencyConfig{}, kH);
+  lib.generate(far.x0, far.u_prev);
+  SafetyFilterConfig preferred;
+  preferred.braking_continuation = true;
+  preferred.continuation_rule = ContinuationRule::kPreferred;
+  SafetyFilter<Unicycle> f(preferred, kH);
+  const Rollout z = far.straight();
+  const FilterDecision& d = f.select(&z, lib, cert, far.forecast, far.q.data(), far.obstacles);
+  EXPECT_EQ(d.mode, Mode::kNominal);
+  EXPECT_TRUE(d.continuation_certified);
+  EXPECT_FALSE(f.offer_nominal(z, lib, cert, far.forecast, far.q.data(), far.obstacles));
+  // A weak nominal is not replaced by another weak one.
+  HeadOn s;
+  f.select(&z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  ASSERT_EQ(f.decision().mode, Mode::kNominal);
+  ASSERT_FALSE(f.decision().continuation_certified);
+  const Rollout slower = s.straight(0.8);
+  ASSERT_TRUE(cert.certify(slower, s.forecast, s.q.data(), s.obstacles).certified);
+  EXPECT_FALSE(f.offer_nominal(slower, lib, cert, s.forecast, s.q.data(), s.obstacles));
+  EXPECT_EQ(&f.selected(), &z);
+}
+
+// The robot 0.05 m inside the 0.05 m margin of a disc on its left.
+TEST(ObstacleRecovery, InsideTheMarginARolloutThatGetsNoCloserIsCertified) {
+  Scene s;
+  s.obstacles.discs.push_back(DiscObstacle{Vec2(0.0, 0.6), 0.25});
+  CertifierConfig plain_cfg;
+  CertifierConfig rec_cfg;
+  rec_cfg.obstacle_recovery = true;
+  const Certifier plain(plain_cfg), rec(rec_cfg);
+  const Rollout away = s.straight(1.0);  // along +x: the distance to the disc grows
+  // The certifier reads the positions only: a roll-out that creeps towards the disc.
+  Rollout toward = away;
+  for (int tau = 1; tau <= kH; ++tau)
+    toward.positions[static_cast<std::size_t>(tau)] = Vec2(0.0, 0.01 * tau);
+  ASSERT_LT(plain.disc_residual(away.positions[0], s.obstacles.discs[0]), 0.0);
+  const Certificate pa = plain.certify(away, s.forecast, s.q.data(), s.obstacles);
+  const Certificate ra = rec.certify(away, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_FALSE(pa.certified);
+  EXPECT_EQ(pa.binding, Binding::kDisc);
+  EXPECT_TRUE(ra.certified);
+  EXPECT_FALSE(rec.certify(toward, s.forecast, s.q.data(), s.obstacles).certified);
+  for (const Certifier* c : {&plain, &rec})
+    for (const Rollout* z :
+         {static_cast<const Rollout*>(&away), static_cast<const Rollout*>(&toward)})
+      EXPECT_EQ(c->is_certified(*z, s.forecast, s.q.data(), s.obstacles),
+                c->certify(*z, s.forecast, s.q.data(), s.obstacles).certified);
+  // Outside the margin nothing changes: the same residuals, bit for bit.
+  Scene o;
+  o.obstacles.discs.push_back(DiscObstacle{Vec2(1.0, 1.2), 0.25});
+  const Rollout t = o.straight();
+  EXPECT_EQ(plain.certify(t, o.forecast, o.q.data(), o.obstacles).margin,
+            rec.certify(t, o.forecast, o.q.data(), o.obstacles).margin);
+  // Pedestrians are never relaxed.
+  Scene p;
+  p.still_pedestrian(0.3, 0.3);
+  EXPECT_FALSE(rec.certify(p.straight(), p.forecast, p.q.data(), p.obstacles).certified);
+}
+
+TEST(ObstacleRecovery, SegmentsRecoverToo) {
+  Scene s;
+  s.obstacles.segments.push_back(SegmentObstacle{Vec2(-5.0, 0.37), Vec2(5.0, 0.37)});
+  CertifierConfig rec_cfg;
+  rec_cfg.obstacle_recovery = true;
+  const Certifier plain, rec(rec_cfg);
+  Rollout away;
+  away.resize(kH, 5, 2);
+  Eigen::MatrixXd u(2, kH);
+  u.row(0).setConstant(1.0);
+  u.row(1).setConstant(-1.0);  // turns right, away from the wall at y = 0.37
+  rollout(s.dyn, s.x0, u, away);
+  EXPECT_FALSE(plain.certify(away, s.forecast, s.q.data(), s.obstacles).certified);
+  EXPECT_TRUE(rec.certify(away, s.forecast, s.q.data(), s.obstacles).certified);
+  EXPECT_TRUE(rec.is_certified(away, s.forecast, s.q.data(), s.obstacles));
+}
+
 // Exact forecasts give scores of exactly 0. Judged against q_raw (the paper's e^raw), a score
 // of 0 is a miss as soon as q_raw < 0, and the integrator then pumps the radius up; judged
 // against q_eff = max(0, q_raw) it is always covered.

@@ -66,6 +66,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.feedback, CalibrationFeedback::kEffectiveThreshold);
   EXPECT_EQ(c.certifier.pedestrian_horizon, 3);
   EXPECT_TRUE(c.filter.braking_continuation);
+  EXPECT_EQ(c.filter.continuation_rule, ContinuationRule::kPreferred);
+  EXPECT_TRUE(c.certifier.obstacle_recovery);
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
   EXPECT_EQ(c.nominal_restarts, 1);
@@ -74,6 +76,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
   EXPECT_EQ(p.certifier.pedestrian_horizon, 0);
   EXPECT_FALSE(p.filter.braking_continuation);
+  EXPECT_EQ(p.filter.continuation_rule, ContinuationRule::kRequired);
+  EXPECT_FALSE(p.certifier.obstacle_recovery);
   EXPECT_EQ(p.filter.fallback, FallbackRule::kBrake);
   EXPECT_FALSE(p.contingency.include_evasive);
   EXPECT_EQ(p.nominal_restarts, 0);
@@ -106,6 +110,9 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   PlannerConfig e;
   e.contingency.side_step_turn_steps = 0;
   EXPECT_EQ(field_of(e), "ContingencyConfig::side_step_turn_steps");
+  PlannerConfig f;
+  f.filter.continuation_rule = static_cast<ContinuationRule>(5);
+  EXPECT_EQ(field_of(f), "PlannerConfig::filter.continuation_rule");
 }
 
 // With exact forecasts every score is 0. The paper's feedback counts a score of 0 as a miss once

@@ -11,6 +11,7 @@
 /// never throws on the per-cycle path; malformed input is rejected (not certified) and
 /// reported as `Binding::kInvalidInput`.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -32,6 +33,14 @@ struct CertifierConfig {
   /// (docs/guarantees.md), so that a certified step never leads into a state from which the
   /// robot cannot stop against the calibrated sets.
   int pedestrian_horizon = 0;
+  /// Static obstacles the robot is already inside the margin of (residual r_0 < 0 at the
+  /// roll-out's first position): false (default) keeps the plain residual, so that no roll-out
+  /// can be certified until something else moves the robot out, and a robot pushed into the
+  /// margin stays braking for good. true replaces such an obstacle's residual by r_tau - r_0:
+  /// the roll-out may not get any closer to it than it is now (so a robot in contact may back
+  /// away). Obstacles whose margin is not entered (r_0 >= 0) are unchanged, and
+  /// so are all pedestrian residuals (Theorem 1 is about pedestrians).
+  bool obstacle_recovery = false;
 
   /// @throws ConfigError naming the field when a length is negative or not finite.
   void validate() const {
@@ -168,12 +177,15 @@ class Certifier {
       for (std::size_t o = 0; o < obstacles.discs.size(); ++o) {
         const DiscObstacle& d = obstacles.discs[o];
         const double offset = d.radius_m + config_.robot_radius_m + config_.obstacle_margin_m;
+        // Recovery only raises a residual, so the shortcut on the plain one stays exact.
         if (cannot_beat(p, d.center, offset, best)) continue;
-        consider(disc_residual(p, d), Binding::kDisc, tau, static_cast<int>(o));
+        consider(recovered(disc_residual(p, d), disc_residual(z.positions[0], d)), Binding::kDisc,
+                 tau, static_cast<int>(o));
       }
       for (std::size_t s = 0; s < obstacles.segments.size(); ++s) {
-        consider(segment_residual(p, obstacles.segments[s]), Binding::kSegment, tau,
-                 static_cast<int>(s));
+        const SegmentObstacle& seg = obstacles.segments[s];
+        consider(recovered(segment_residual(p, seg), segment_residual(z.positions[0], seg)),
+                 Binding::kSegment, tau, static_cast<int>(s));
       }
     }
     out.margin = best;
@@ -217,11 +229,13 @@ class Certifier {
         const double offset = d.radius_m + config_.robot_radius_m + config_.obstacle_margin_m;
         const int clear = clear_decision(p, d.center, offset);
         if (clear > 0) continue;
-        if (clear < 0) return false;
-        if (!(disc_residual(p, d) >= 0.0)) return false;
+        if (clear < 0 && !config_.obstacle_recovery) return false;
+        if (!(recovered(disc_residual(p, d), disc_residual(z.positions[0], d)) >= 0.0))
+          return false;
       }
       for (const SegmentObstacle& s : obstacles.segments)
-        if (!(segment_residual(p, s) >= 0.0)) return false;
+        if (!(recovered(segment_residual(p, s), segment_residual(z.positions[0], s)) >= 0.0))
+          return false;
     }
     return true;
   }
@@ -256,6 +270,13 @@ class Certifier {
   }
 
  private:
+  // CertifierConfig::obstacle_recovery: the residual r of an obstacle whose margin the roll-out
+  // starts in (r0 < 0) becomes r - r0 (no closer than now); otherwise r.
+  double recovered(double r, double r0) const noexcept {
+    if (!config_.obstacle_recovery || !(r0 < 0.0)) return r;
+    return r - r0;
+  }
+
   // Number of leading steps whose pedestrian residuals are checked (0 or > H: all H).
   static int pedestrian_steps(int pedestrian_horizon, int horizon) noexcept {
     return pedestrian_horizon <= 0 || pedestrian_horizon > horizon ? horizon : pedestrian_horizon;

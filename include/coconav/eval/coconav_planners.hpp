@@ -284,8 +284,18 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        }},
       {"certifier.pedestrian_horizon", true, "pedestrian certificate horizon H_c (0: all H)",
        [](PlannerConfig& c, double v) { c.certifier.pedestrian_horizon = static_cast<int>(v); }},
+      {"certifier.obstacle_recovery", true,
+       "inside an obstacle's margin: 0 nothing certified, 1 certified if not closer",
+       [](PlannerConfig& c, double v) { c.certifier.obstacle_recovery = v != 0.0; }},
       {"filter.braking_continuation", true, "certify the braking continuation: 0 no, 1 yes",
        [](PlannerConfig& c, double v) { c.filter.braking_continuation = v != 0.0; }},
+      {"filter.continuation_rule", true,
+       "failed continuation: 0 not certified, 1 certified on its own (weak tier)",
+       [](PlannerConfig& c, double v) {
+         c.filter.continuation_rule = v == 0.0   ? ContinuationRule::kRequired
+                                      : v == 1.0 ? ContinuationRule::kPreferred
+                                                 : static_cast<ContinuationRule>(99);
+       }},
       {"filter.continuation_hold_steps", true, "steps the stopped continuation stays certified",
        [](PlannerConfig& c, double v) { c.filter.continuation_hold_steps = static_cast<int>(v); }},
       {"filter.fallback", true, "when nothing is certified: 0 brake (paper), 1 least violating",

@@ -40,6 +40,20 @@ enum class FallbackRule {
   kLeastViolating,  ///< the library candidate or Z_br with the largest margin m_k (least violating)
 };
 
+/// How a failed braking continuation counts (SafetyFilterConfig::braking_continuation).
+enum class ContinuationRule {
+  /// A roll-out whose continuation is not certified is not certified: nothing then certified
+  /// falls back (N_k = 1).
+  kRequired,
+  /// Two tiers. Roll-outs whose continuation is certified are preferred (nominal, then the
+  /// library's rule); only when there is none, a roll-out certified on its own (the certifier's
+  /// verdict, which is all Theorem 1 needs) is executed with N_k = 0, again nominal first. In
+  /// crowds that do not see the robot, a continuation is often impossible whatever the robot
+  /// does (every place it could stop is walked into); there the strong tier would make every
+  /// step a fallback (docs/guarantees.md).
+  kPreferred,
+};
+
 /// Options of the safety filter. The defaults are Algorithm 1 of the paper.
 struct SafetyFilterConfig {
   /// Accept a roll-out only if its braking continuation (its first control, then the brake:
@@ -52,6 +66,9 @@ struct SafetyFilterConfig {
   /// still be certified against pedestrians (up to H): a robot that stops where a forecast
   /// walks into it within this time is not in a safe state. 0: the check ends at standstill.
   int continuation_hold_steps = 0;
+  /// Whether the continuation is required of a certified roll-out or only preferred (ignored
+  /// without braking_continuation).
+  ContinuationRule continuation_rule = ContinuationRule::kRequired;
   FallbackRule fallback = FallbackRule::kBrake;  ///< what runs when nothing is certified
 };
 
@@ -66,6 +83,10 @@ struct FilterDecision {
   bool no_certified_action = true;  ///< N_k = 1{Gamma_k(Z_sel) = 0}
   bool library_evaluated = false;   ///< the library is verified only when Z_nom fails
   int candidates_certified = 0;     ///< |C_k^lib| when the library was evaluated, else 0
+  /// The selected roll-out's braking continuation is certified too (always true when it is
+  /// certified and the filter checks no continuation; false when nothing is certified). False
+  /// with a certified selection only under ContinuationRule::kPreferred (the weak tier).
+  bool continuation_certified = false;
 };
 
 /// Algorithm 1, lines 7-17, as one call per planning step.
@@ -128,11 +149,7 @@ class SafetyFilter {
     if (nominal != nullptr) {
       decision_.nominal = certify(*nominal, library, certifier, forecast, q_eff, obstacles);
       if (decision_.nominal.certified) {  // line 7-8: Gamma(Z_nom) = 1
-        decision_.mode = Mode::kNominal;
-        decision_.kind = ContingencyKind::kNone;
-        decision_.selected = decision_.nominal;
-        decision_.no_certified_action = false;
-        selected_ = nominal;
+        select_nominal(nominal, decision_.nominal, true);
         return decision_;
       }
     }
@@ -140,17 +157,25 @@ class SafetyFilter {
     const FallbackSelection f = fallback(library, certifier, forecast, q_eff, obstacles);
     decision_.library_evaluated = true;
     decision_.candidates_certified = f.candidates_certified;
-    decision_.candidate = f.candidate;
-    decision_.kind = f.kind;
-    decision_.selected = f.certificate;
-    if (f.candidate >= 0) {
-      decision_.mode = Mode::kContingency;
-      selected_ = &library.candidate(f.candidate);
-    } else {
-      decision_.mode = Mode::kBraking;
-      selected_ = &library.braking();
+    if (!f.certificate.certified && weak_tier()) {
+      // Weak tier: the certifier's own verdict, nominal first, then the library's rule.
+      if (nominal != nullptr) {
+        const Certificate c = certifier.certify(*nominal, forecast, q_eff, obstacles);
+        if (c.certified) {
+          select_nominal(nominal, c, false);
+          return decision_;
+        }
+      }
+      const FallbackSelection w = select_fallback(library, certifier, forecast, q_eff, obstacles);
+      if (w.certificate.certified) {
+        select_fallback_result(w, library);
+        decision_.candidates_certified = w.candidates_certified;
+        decision_.continuation_certified = false;
+        return decision_;
+      }
     }
-    decision_.no_certified_action = !decision_.selected.certified;  // line 17
+    select_fallback_result(f, library);
+    decision_.continuation_certified = decision_.selected.certified;
     return decision_;
   }
 
@@ -161,18 +186,25 @@ class SafetyFilter {
   bool offer_nominal(const Rollout& nominal, const ContingencyLibrary<Dynamics>& library,
                      const Certifier& certifier, const Forecast& forecast, const double* q_eff,
                      const StaticObstacles& obstacles) noexcept {
-    if (decision_.mode == Mode::kNominal) return false;
+    const bool strong_now = decision_.selected.certified && decision_.continuation_certified;
+    if (decision_.mode == Mode::kNominal && strong_now) return false;
     const Certificate c = certify(nominal, library, certifier, forecast, q_eff, obstacles);
-    if (!c.certified) return false;
-    decision_.mode = Mode::kNominal;
-    decision_.kind = ContingencyKind::kNone;
-    decision_.candidate = -1;
-    decision_.nominal_available = true;
-    decision_.nominal = c;
-    decision_.selected = c;
-    decision_.no_certified_action = false;
-    selected_ = &nominal;
+    if (c.certified) {
+      select_nominal(&nominal, c, true);
+      return true;
+    }
+    // Weak tier: replaces only an uncertified selection or a weak contingency.
+    if (!weak_tier() || strong_now || decision_.mode == Mode::kNominal) return false;
+    const Certificate w = certifier.certify(nominal, forecast, q_eff, obstacles);
+    if (!w.certified) return false;
+    select_nominal(&nominal, w, false);
     return true;
+  }
+
+  /// Whether select()/offer_nominal() fall back to the weak tier (ContinuationRule::kPreferred).
+  bool weak_tier() const noexcept {
+    return config_.braking_continuation &&
+           config_.continuation_rule == ContinuationRule::kPreferred;
   }
 
   /// Z_sel of the last `select()`; its first control column is u_k. Precondition: `select()`
@@ -185,6 +217,33 @@ class SafetyFilter {
   const FilterDecision& decision() const noexcept { return decision_; }
 
  private:
+  void select_nominal(const Rollout* nominal, const Certificate& c, bool continuation) noexcept {
+    decision_.mode = Mode::kNominal;
+    decision_.kind = ContingencyKind::kNone;
+    decision_.candidate = -1;
+    decision_.nominal_available = true;
+    decision_.nominal = c;
+    decision_.selected = c;
+    decision_.no_certified_action = false;
+    decision_.continuation_certified = continuation;
+    selected_ = nominal;
+  }
+
+  void select_fallback_result(const FallbackSelection& f,
+                              const ContingencyLibrary<Dynamics>& library) noexcept {
+    decision_.candidate = f.candidate;
+    decision_.kind = f.kind;
+    decision_.selected = f.certificate;
+    if (f.candidate >= 0) {
+      decision_.mode = Mode::kContingency;
+      selected_ = &library.candidate(f.candidate);
+    } else {
+      decision_.mode = Mode::kBraking;
+      selected_ = &library.braking();
+    }
+    decision_.no_certified_action = !decision_.selected.certified;  // line 17
+  }
+
   // Eq. compact_fallback_short with the filter's certificate; with FallbackRule::kLeastViolating
   // and nothing certified, the candidate (or Z_br) of largest margin instead of Z_br.
   FallbackSelection fallback(const ContingencyLibrary<Dynamics>& library,
