@@ -125,6 +125,30 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                  c.margin, coconav::to_string(c.binding), c.tau, c.index, best);
   }
   COCONAV_FUZZ_CHECK(c.margin == best);
+  // The same input with CertifierConfig::obstacle_recovery: the fast and exact verdicts agree,
+  // the margin is the brute-force minimum with an obstacle's residual r replaced by r - r_0 where
+  // the roll-out starts inside its margin (r_0 < 0), and recovery never lowers the margin.
+  coconav::CertifierConfig rc = cc;
+  rc.obstacle_recovery = true;
+  const coconav::Certifier rec(rc);
+  const coconav::Certificate cr = rec.certify(z, f, q_ptr, obs);
+  COCONAV_FUZZ_CHECK(cr.certified == rec.is_certified(z, f, q_ptr, obs));
+  COCONAV_FUZZ_CHECK(cr.margin >= c.margin);
+  double best_r = std::numeric_limits<double>::infinity();
+  const auto take_r = [&best_r](double mu) {
+    best_r = std::min(best_r, std::isnan(mu) ? -std::numeric_limits<double>::infinity() : mu);
+  };
+  const coconav::Vec2& p0 = z.positions[0];
+  const auto recovered = [](double r, double r0) { return r0 < 0.0 ? r - r0 : r; };
+  for (int tau = 1; tau <= horizon; ++tau) {
+    const coconav::Vec2& p = z.positions[static_cast<std::size_t>(tau)];
+    for (int j = 0; j < f.size(); ++j) take_r(rec.residual(z, f, q_ptr, j, tau));
+    for (const coconav::DiscObstacle& d : obs.discs)
+      take_r(recovered(rec.disc_residual(p, d), rec.disc_residual(p0, d)));
+    for (const coconav::SegmentObstacle& s : obs.segments)
+      take_r(recovered(rec.segment_residual(p, s), rec.segment_residual(p0, s)));
+  }
+  COCONAV_FUZZ_CHECK(cr.margin == best_r);
   // Nothing to check gives m = +inf with no binding; residuals that are all +inf (distances
   // that overflow) give the same.
   if (f.size() == 0 && obs.empty()) COCONAV_FUZZ_CHECK(c.binding == coconav::Binding::kNone);

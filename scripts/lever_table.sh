@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The lever table of docs/results.md: the `coconav` composition with one lever reverted to the
-# paper's Algorithm 1 at a time (and two deployment settings), on the development seeds 1-10,
+# paper's Algorithm 1 at a time (and two deployment settings), on the development seeds 1-20,
 # 12 pedestrians, the three flows, robot-blind and robot-aware crowds. Writes
 # results/levers/<name>_<mode>.json and prints the Markdown table (scripts/make_lever_table.py).
-# Usage: scripts/lever_table.sh [build-dir]  (env TRIALS, default 10; THREADS, default 2)
+# Usage: scripts/lever_table.sh [build-dir]  (env TRIALS, default 20; THREADS, default 2)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-${COCONAV_BUILD_DIR:-build/release}}"
@@ -12,7 +12,7 @@ app="$build/examples/coconav_crowdnav"
 [ -x "$app" ] || { echo "build $app first (scripts/demo.sh builds it)" >&2; exit 2; }
 out=results/levers
 mkdir -p "$out"
-trials="${TRIALS:-10}"
+trials="${TRIALS:-20}"
 threads="${THREADS:-2}"
 # name|--set overrides (space separated)|extra flags
 levers=(
@@ -21,6 +21,9 @@ levers=(
   "feedback against q_raw|feedback=0|"
   "full-horizon pedestrian certificate|certifier.pedestrian_horizon=0|"
   "no braking continuation|filter.braking_continuation=0|"
+  "continuation required (no weak tier)|filter.continuation_rule=0|"
+  "continuation ends at standstill (hold 0)|filter.continuation_hold_steps=0|"
+  "no obstacle recovery|certifier.obstacle_recovery=0|"
   "no evasive contingencies|contingency.include_evasive=0|"
   "brake when nothing is certified|filter.fallback=0|"
   "no restart of the MPC|nominal_restarts=0|"

@@ -86,6 +86,9 @@ inline SafetyFilterConfig composition_filter_defaults() noexcept {
   SafetyFilterConfig f;
   f.braking_continuation = true;
   f.continuation_rule = ContinuationRule::kPreferred;
+  // The stopped robot must stay clear to the end of the default horizon: a stop that is safe
+  // only until standstill is walked into by pedestrians who do not see the robot.
+  f.continuation_hold_steps = 12;
   f.fallback = FallbackRule::kLeastViolating;
   return f;
 }
@@ -455,10 +458,11 @@ class CoCoNavPlanner {
     const Rollout* chosen = &filter_.selected();
     // Restart of the relaxed planner from the selected roll-out (a second initial guess).
     if constexpr (detail::HasSolveFrom<NominalPlanner>::value) {
+      // Only when the nominal was not selected: the restart overwrites the nominal's roll-out,
+      // which must stay intact while it is Z_sel (a weak-tier nominal is kept as it is).
       if (config_.verify && config_.nominal_restarts > 0 && forecast_ok &&
-          !(d.mode == Mode::kNominal && d.continuation_certified) &&
-          r.faults.observations_rejected == 0 && !r.faults.deadline_exceeded &&
-          chosen->controls.allFinite()) {
+          d.mode != Mode::kNominal && r.faults.observations_rejected == 0 &&
+          !r.faults.deadline_exceeded && chosen->controls.allFinite()) {
         r.restarted = true;
         r.restart_solver =
             nominal_.solve_from(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles,

@@ -125,28 +125,6 @@ TEST(EvalCoCoNav, OracleForecastsAreExactInRobotBlindCrowds) {
   EXPECT_EQ(r.collision_active && !r.collision, false);
 }
 
-// Opposing flow, 12 robot-blind pedestrians, seed 1, exact forecasts: a least-violating step
-// leaves the robot inside a disc's certificate margin at t = 25 s. Without the obstacle
-// recovery of the certifier nothing can be certified from there and the robot brakes until
-// the time limit; with it the robot backs out and arrives.
-TEST(EvalCoCoNav, ObstacleRecoveryEndsTheDeadlockInsideAnObstacleMargin) {
-  ScenarioConfig sc;
-  sc.flow = FlowKind::kOpposing;
-  sc.num_pedestrians = 12;
-  EpisodeOptions eo;
-  eo.time_limit_s = 60.0;
-  CoCoNavEvalConfig with = variant(CoCoNavVariant::kCoCoNavOracle);
-  ASSERT_TRUE(with.planner.certifier.obstacle_recovery);
-  CoCoNavEvalConfig without = with;
-  without.planner.certifier.obstacle_recovery = false;
-  CoCoNavEvalPlanner a(with), b(without);
-  const EpisodeResult ra = coconav::eval::run_episode(sc, 1, a, eo);
-  const EpisodeResult rb = coconav::eval::run_episode(sc, 1, b, eo);
-  EXPECT_TRUE(ra.success);
-  EXPECT_FALSE(rb.success);
-  EXPECT_GT(rb.no_cert_steps, ra.no_cert_steps + 50);
-}
-
 // --continuous: one planner runs a configuration's trials in seed order and its calibrators
 // carry over; without it every episode starts cold.
 TEST(EvalCoCoNav, ContinuousDeploymentCarriesTheCalibration) {

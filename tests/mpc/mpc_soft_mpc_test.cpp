@@ -283,6 +283,37 @@ TEST(SoftMpc, NonFiniteInputsAreRejectedWithoutSolving) {
   EXPECT_TRUE(mpc.solve(x0, ref, f, q.data(), {}).usable);
 }
 
+// q_eff^tau = 0.3 tau; growth cap 0.5 m/s at dt = 0.2 s, i.e. 0.1 m per step.
+TEST(SoftMpc, GrowthCapStartsAfterTheExemptSteps) {
+  const Unicycle uni;
+  std::vector<double> q(kH);
+  for (int tau = 1; tau <= kH; ++tau) q[static_cast<std::size_t>(tau - 1)] = 0.3 * tau;
+  const Forecast f = testing::crossing_forecast(kH);
+  const double x0[5] = {0, 0, 0, 0.8, 0};
+  SoftMpcConfig from_start = crossing_config(MpcBackend::kTiny);
+  from_start.q_cap_rate_mps = 0.5;
+  SoftMpcConfig exempt = from_start;
+  exempt.q_cap_exempt_steps = 3;
+  SoftMpc<Unicycle> a(uni, from_start), b(uni, exempt);
+  a.solve(x0, MpcReference{Vec2(8, 0), 0.8}, f, q.data(), {});
+  b.solve(x0, MpcReference{Vec2(8, 0), 0.8}, f, q.data(), {});
+  for (int tau = 1; tau <= kH; ++tau) {
+    EXPECT_NEAR(a.penalty_radius(tau), std::min(0.3 * tau, 0.1 * tau), 1e-12) << tau;
+    const double want = tau <= 3 ? 0.3 * tau : 0.9 + 0.1 * (tau - 3);
+    EXPECT_NEAR(b.penalty_radius(tau), std::min(want, from_start.q_cap_m), 1e-12) << tau;
+  }
+  EXPECT_TRUE(std::isnan(b.penalty_radius(0)));
+  EXPECT_TRUE(std::isnan(b.penalty_radius(kH + 1)));
+  SoftMpcConfig bad = from_start;
+  bad.q_cap_exempt_steps = -1;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "negative exempt steps accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "SoftMpcConfig::q_cap_exempt_steps");
+  }
+}
+
 TEST(SoftMpc, InfiniteThresholdKeepsThePenaltyFinite) {
   const Unicycle uni;
   SoftMpc<Unicycle> mpc(uni, crossing_config(MpcBackend::kTiny));

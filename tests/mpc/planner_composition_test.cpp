@@ -67,6 +67,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.certifier.pedestrian_horizon, 3);
   EXPECT_TRUE(c.filter.braking_continuation);
   EXPECT_EQ(c.filter.continuation_rule, ContinuationRule::kPreferred);
+  EXPECT_EQ(c.filter.continuation_hold_steps, 12);
   EXPECT_TRUE(c.certifier.obstacle_recovery);
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
@@ -113,6 +114,45 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   PlannerConfig f;
   f.filter.continuation_rule = static_cast<ContinuationRule>(5);
   EXPECT_EQ(field_of(f), "PlannerConfig::filter.continuation_rule");
+}
+
+// The robot starts 0.03 m inside the certificate margin of a disc on its left, goal ahead, no
+// pedestrian, and the paper's brake fallback (so that only the certificate decides whether the
+// robot moves). Without the certifier's obstacle recovery nothing can be certified from there
+// (no roll-out leaves the margin in one step) and the robot brakes for good; with it the
+// composition drives on and leaves the margin.
+TEST(ObstacleRecovery, ARobotInsideAnObstacleMarginIsNotStuckForGood) {
+  StaticObstacles obstacles;
+  obstacles.discs.push_back(DiscObstacle{Vec2(0.0, 0.62), 0.25});  // residual -0.03 m
+  const auto run = [&](bool recovery, int* no_cert) {
+    PlannerConfig c = small(PlannerConfig{});
+    c.certifier.obstacle_recovery = recovery;
+    c.filter.fallback = FallbackRule::kBrake;
+    Planner p(Unicycle(UnicycleConfig{}), ConstantVelocityPredictor{}, c);
+    Planner::Input in;
+    in.reference.goal = Vec2(6.0, 0.0);
+    in.reference.desired_speed_mps = 0.8;
+    in.obstacles = &obstacles;
+    Eigen::Matrix<double, 5, 1> x = Eigen::Matrix<double, 5, 1>::Zero();
+    *no_cert = 0;
+    for (int k = 0; k < 30; ++k) {
+      in.time_s = 0.2 * k;
+      in.state = x;
+      const auto& r = p.step(in);
+      *no_cert += r.no_certified_action ? 1 : 0;
+      Eigen::Matrix<double, 5, 1> xn;
+      p.dynamics().step(x.data(), r.command.data(), xn.data());
+      x = xn;
+    }
+    return Vec2(x[0], x[1]);
+  };
+  int stuck_n = 0, free_n = 0;
+  const Vec2 stuck = run(false, &stuck_n);
+  const Vec2 freed = run(true, &free_n);
+  EXPECT_EQ(stuck_n, 30);
+  EXPECT_LT(stuck.norm(), 1e-9);
+  EXPECT_EQ(free_n, 0);
+  EXPECT_GT(freed.x(), 1.5);
 }
 
 // With exact forecasts every score is 0. The paper's feedback counts a score of 0 as a miss once

@@ -284,6 +284,8 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        }},
       {"certifier.pedestrian_horizon", true, "pedestrian certificate horizon H_c (0: all H)",
        [](PlannerConfig& c, double v) { c.certifier.pedestrian_horizon = static_cast<int>(v); }},
+      {"mpc.q_cap_exempt_steps", true, "leading steps exempt from the MPC radius growth cap",
+       [](PlannerConfig& c, double v) { c.mpc.q_cap_exempt_steps = static_cast<int>(v); }},
       {"certifier.obstacle_recovery", true,
        "inside an obstacle's margin: 0 nothing certified, 1 certified if not closer",
        [](PlannerConfig& c, double v) { c.certifier.obstacle_recovery = v != 0.0; }},

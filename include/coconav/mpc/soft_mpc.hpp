@@ -83,6 +83,12 @@ struct SoftMpcConfig {
   /// plausible forecast error instead of forcing a detour around the whole crowd; the certificate
   /// still uses the full radii. +inf (default): no growth cap.
   double q_cap_rate_mps = std::numeric_limits<double>::infinity();
+  /// Steps exempt from the growth cap, >= 0: steps tau <= this use min(q_eff, q_cap_m), and the
+  /// growth cap of later steps starts from the radius used at step `q_cap_exempt_steps`:
+  /// min(q_eff, q_cap_m, q_used(n) + q_cap_rate_mps (tau - n) dt) with n = q_cap_exempt_steps.
+  /// Set it to the certificate's pedestrian horizon H_c, so that the plan keeps the clearance
+  /// the certifier will ask of it there. 0 (default): the cap applies from tau = 1.
+  int q_cap_exempt_steps = 0;
   /// Pedestrian penalty weight at step tau is weights.pedestrian x discount^(tau-1), in (0, 1]:
   /// below 1 the far, wide calibrated sets shape the plan less than the near ones (1: all equal,
   /// the paper's objective).
@@ -127,6 +133,7 @@ struct SoftMpcConfig {
                     "must be finite and > 0");
     detail::require(q_cap_rate_mps > 0.0, "SoftMpcConfig::q_cap_rate_mps",
                     "must be > 0 (+inf: no growth cap)");
+    detail::require(q_cap_exempt_steps >= 0, "SoftMpcConfig::q_cap_exempt_steps", "must be >= 0");
     detail::require(pedestrian_discount > 0.0 && pedestrian_discount <= 1.0,
                     "SoftMpcConfig::pedestrian_discount", "must be in (0, 1]");
     detail::require(std::isfinite(goal_slowdown_radius_m) && goal_slowdown_radius_m > 0.0,
@@ -289,6 +296,12 @@ class SoftMpcObjective {
   int term_rows(MpcTerm term) const noexcept { return rows_[index(term)]; }
   const SoftMpcConfig& config() const noexcept { return config_; }
   const Dynamics& dynamics() const noexcept { return dyn_; }
+  /// The radius the pedestrian penalty of the last loaded problem uses at step tau (1..H), after
+  /// q_cap_m and the growth cap; metres. NaN outside 1..H.
+  double penalty_radius(int tau) const noexcept {
+    if (tau < 1 || tau > horizon_) return std::numeric_limits<double>::quiet_NaN();
+    return q_pen_[static_cast<std::size_t>(tau - 1)];
+  }
   const MpcWeights& weights() const noexcept { return config_.weights; }
 
   /// Replaces the weights (e.g. for the quasi-hard ablation). @throws ConfigError if invalid.
@@ -329,12 +342,18 @@ class SoftMpcObjective {
         if (!std::isfinite(u_prev[i])) return MpcStatus::kNonFiniteInput;
     }
     if (!forecast.empty() && forecast.horizon() < h) return MpcStatus::kInvalidInput;
+    const int exempt = std::min(config_.q_cap_exempt_steps, h);
+    double q_base = 0.0;  // radius used at step `exempt` (0 before step 1)
     for (int tau = 1; tau <= h; ++tau) {
       const double q = q_eff[tau - 1];
       if (std::isnan(q) || q == -std::numeric_limits<double>::infinity())
         return MpcStatus::kNonFiniteInput;
-      q_pen_[static_cast<std::size_t>(tau - 1)] =
-          std::min({q, config_.q_cap_m, config_.q_cap_rate_mps * dyn_.dt() * tau});
+      double used = std::min(q, config_.q_cap_m);
+      if (tau > exempt)
+        used = std::min(used, q_base + config_.q_cap_rate_mps * dyn_.dt() * (tau - exempt));
+      else
+        q_base = used;
+      q_pen_[static_cast<std::size_t>(tau - 1)] = used;
     }
     for (int j = 0; j < forecast.size(); ++j) {
       if (!std::isfinite(forecast.radius(j))) return MpcStatus::kNonFiniteInput;
@@ -1102,6 +1121,8 @@ class SoftMpc {
   const Rollout& rollout() const noexcept { return rollout_; }
   const MpcReport& report() const noexcept { return report_; }
   const SoftMpcConfig& config() const noexcept { return objective_.config(); }
+  /// Radius of the pedestrian penalty at step tau in the last solve (see the objective's).
+  double penalty_radius(int tau) const noexcept { return objective_.penalty_radius(tau); }
   const Objective& objective() const noexcept { return objective_; }
 
   /// Forgets the warm start and the stored previous command (new episode).

@@ -50,7 +50,8 @@ enum class ContinuationRule {
   /// verdict, which is all Theorem 1 needs) is executed with N_k = 0, again nominal first. In
   /// crowds that do not see the robot, a continuation is often impossible whatever the robot
   /// does (every place it could stop is walked into); there the strong tier would make every
-  /// step a fallback (docs/guarantees.md).
+  /// step a fallback (docs/guarantees.md). When neither tier has a roll-out, the
+  /// least-violating fallback (FallbackRule::kLeastViolating) ranks by the certifier's margins.
   kPreferred,
 };
 
@@ -166,10 +167,29 @@ class SafetyFilter {
           return decision_;
         }
       }
-      const FallbackSelection w = select_fallback(library, certifier, forecast, q_eff, obstacles);
+      FallbackSelection least;
+      FallbackSelection w = select_fallback_by(
+          library,
+          [&](const Rollout& z) noexcept {
+            return certifier.certify(z, forecast, q_eff, obstacles);
+          },
+          &least);
       if (w.certificate.certified) {
         select_fallback_result(w, library);
         decision_.candidates_certified = w.candidates_certified;
+        decision_.continuation_certified = false;
+        return decision_;
+      }
+      // Nothing certified in either tier. The least-violating choice is ranked by the
+      // certifier's own margins (tau <= H_c): what the robot is about to run into, not the
+      // continuation's long-horizon sets.
+      if (config_.fallback == FallbackRule::kLeastViolating) {
+        if (least.candidate >= 0 && least.certificate.margin > w.certificate.margin) {
+          w.candidate = least.candidate;
+          w.kind = least.kind;
+          w.certificate = least.certificate;
+        }
+        select_fallback_result(w, library);
         decision_.continuation_certified = false;
         return decision_;
       }
