@@ -45,6 +45,10 @@ for mode in blind aware; do
 done
 /usr/bin/python3 scripts/make_goal_table.py "$out/table1.json" > "$out/goals_blind.md"
 /usr/bin/python3 scripts/make_goal_table.py "$out/table1_aware.json" --aware > "$out/goals_aware.md"
+/usr/bin/python3 scripts/make_goal_table.py "$out/table1_continuous.json" \
+  > "$out/goals_blind_continuous.md"
+/usr/bin/python3 scripts/make_goal_table.py "$out/table1_aware_continuous.json" --aware \
+  > "$out/goals_aware_continuous.md"
 echo "== Tables II-IV: unstructured flow, 8 pedestrians, distribution shift, 10 trials =="
 "$app" --scenario unstructured --peds 8 --trials 10 --seed "$seed" --shift \
   --method acp-mpc,pcontrol-mpc,aci-mpc,coconav-paper,coconav,coconav-oracle,soft-only,quasi-hard \

@@ -26,7 +26,7 @@ levers=(
   "no obstacle recovery|certifier.obstacle_recovery=0|"
   "no evasive contingencies|contingency.include_evasive=0|"
   "brake when nothing is certified|filter.fallback=0|"
-  "no restart of the MPC|nominal_restarts=0|"
+  "one restart of the MPC|nominal_restarts=1|"
   "cruise 0.6 m/s|desired_speed_mps=0.6|"
   "continuous deployment||--continuous"
 )

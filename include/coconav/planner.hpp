@@ -112,8 +112,8 @@ enum class CalibrationFeedback {
 ///
 /// The defaults are the `coconav` composition (docs/guarantees.md, docs/results.md): max joint
 /// score, feedback against q^eff, pedestrians certified over H_c = 3 steps with the braking
-/// continuation, evasive contingencies, the least-violating fallback, one restart of the
-/// relaxed planner from the selected contingency.
+/// continuation (preferred, held to the horizon), evasive contingencies, the least-violating
+/// fallback, obstacle recovery in the certifier, and no restart of the relaxed planner.
 /// `paper_planner_config()` returns the paper's Algorithm 1 (`coconav-paper`).
 struct PlannerConfig {
   int horizon = 12;          ///< H, planning/forecast/calibration steps
@@ -149,7 +149,10 @@ struct PlannerConfig {
   /// the new nominal if it is certified: a second initial guess, e.g. on the other side of the
   /// binding pedestrian. Counts against deadline_s together with the first solve. Needs a
   /// nominal planner with `solve_from` (SoftMpc); ignored otherwise and without verification.
-  int nominal_restarts = 1;
+  /// 0 in the composition: on development seeds 1-40 the restart lowered SR by 4-28 points in
+  /// five of six flow/crowd cells at equal CR (docs/results.md, lever table), and it costs a
+  /// second solve.
+  int nominal_restarts = 0;
   /// Run the a posteriori verification (Algorithm 1 lines 7-17). `false` executes the nominal
   /// roll-out whenever the solver returns a usable one, certified or not: this is the
   /// "Soft-only MPC" ablation of the paper and is never what a deployment wants.

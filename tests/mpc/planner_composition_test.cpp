@@ -71,7 +71,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_TRUE(c.certifier.obstacle_recovery);
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
-  EXPECT_EQ(c.nominal_restarts, 1);
+  EXPECT_EQ(c.nominal_restarts, 0);
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -212,6 +212,7 @@ TEST(Persistence, SavedStateWarmStartsAnotherPlannerExactly) {
 // restart from the selected contingency runs and its report is filled.
 TEST(Restart, RelaxedPlannerIsReSolvedFromTheSelectedContingency) {
   PlannerConfig cfg = small(PlannerConfig{});
+  cfg.nominal_restarts = 1;
   Planner p(Unicycle(UnicycleConfig{}), ConstantVelocityPredictor{}, cfg);
   const std::vector<PedestrianObservation> peds = {PedestrianObservation{3, Vec2(0.9, 0.0), 0.25}};
   Planner::Input in;
