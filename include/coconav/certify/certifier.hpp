@@ -233,9 +233,10 @@ class Certifier {
         if (!(recovered(disc_residual(p, d), disc_residual(z.positions[0], d)) >= 0.0))
           return false;
       }
-      for (const SegmentObstacle& s : obstacles.segments)
+      for (const SegmentObstacle& s : obstacles.segments) {
         if (!(recovered(segment_residual(p, s), segment_residual(z.positions[0], s)) >= 0.0))
           return false;
+      }
     }
     return true;
   }

@@ -349,10 +349,11 @@ class SoftMpcObjective {
       if (std::isnan(q) || q == -std::numeric_limits<double>::infinity())
         return MpcStatus::kNonFiniteInput;
       double used = std::min(q, config_.q_cap_m);
-      if (tau > exempt)
+      if (tau > exempt) {
         used = std::min(used, q_base + config_.q_cap_rate_mps * dyn_.dt() * (tau - exempt));
-      else
+      } else {
         q_base = used;
+      }
       q_pen_[static_cast<std::size_t>(tau - 1)] = used;
     }
     for (int j = 0; j < forecast.size(); ++j) {
