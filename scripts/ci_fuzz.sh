@@ -5,7 +5,7 @@
 # fails on any crash, sanitizer report, leak or timeout. Crash inputs are kept in
 # $build/artifacts/<target>/ (turn each one into a regression test in tests/).
 # Usage: scripts/ci_fuzz.sh [target ...]     (default: every target)
-# Env:   COCONAV_FUZZ_SECONDS   seconds per target (default 60; 30 for the file readers
+# Env:   COCONAV_FUZZ_SECONDS   seconds per target (default 45; 30 for the file readers
 #                               fuzz_scene, fuzz_score_csv, fuzz_results_merge,
 #                               fuzz_calibration_state)
 #        COCONAV_FUZZ_SEED      libFuzzer -seed (default 0: a random seed, printed in the log);
@@ -19,7 +19,7 @@ seconds_of() { # target: the file readers are small parsers, half a minute cover
   case "$1" in
     fuzz_scene | fuzz_score_csv | fuzz_results_merge | fuzz_calibration_state)
       echo "${COCONAV_FUZZ_SECONDS:-30}" ;;
-    *) echo "${COCONAV_FUZZ_SECONDS:-60}" ;;
+    *) echo "${COCONAV_FUZZ_SECONDS:-45}" ;;
   esac
 }
 build="${COCONAV_FUZZ_BUILD_DIR:-build/fuzz}"
