@@ -184,11 +184,7 @@ class SafetyFilter {
       // certifier's own margins (tau <= H_c): what the robot is about to run into, not the
       // continuation's long-horizon sets.
       if (config_.fallback == FallbackRule::kLeastViolating) {
-        if (least.candidate >= 0 && least.certificate.margin > w.certificate.margin) {
-          w.candidate = least.candidate;
-          w.kind = least.kind;
-          w.certificate = least.certificate;
-        }
+        take_least_violating(w, least);
         select_fallback_result(w, library);
         decision_.continuation_certified = false;
         return decision_;
@@ -276,15 +272,23 @@ class SafetyFilter {
           return certify(z, library, certifier, forecast, q_eff, obstacles);
         },
         &least);
-    // The brake wins ties and every case where it is certified.
-    if (config_.fallback == FallbackRule::kLeastViolating && !out.certificate.certified &&
-        least.candidate >= 0 && least.certificate.margin > out.certificate.margin) {
-      out.candidate = least.candidate;
-      out.kind = least.kind;
-      out.certificate = least.certificate;
-      out.no_certified_action = true;
-    }
+    if (config_.fallback == FallbackRule::kLeastViolating) take_least_violating(out, least);
     return out;
+  }
+
+  // FallbackRule::kLeastViolating: an uncertified `out` (Z_br) is replaced by the uncertified
+  // library candidate `least` when its margin is larger. The brake wins ties and every case
+  // where it is certified.
+  static void take_least_violating(FallbackSelection& out,
+                                   const FallbackSelection& least) noexcept {
+    if (out.certificate.certified || least.candidate < 0 ||
+        !(least.certificate.margin > out.certificate.margin)) {
+      return;
+    }
+    out.candidate = least.candidate;
+    out.kind = least.kind;
+    out.certificate = least.certificate;
+    out.no_certified_action = true;
   }
 
   SafetyFilterConfig config_;
