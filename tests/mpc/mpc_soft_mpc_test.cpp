@@ -28,15 +28,15 @@ double min_soft_margin(const Rollout& z, const Forecast& f, double q, double rob
 }
 
 template <class D>
-void expect_every_term_matches_numerical_derivatives(const D& dyn, const double* x0,
-                                                     unsigned seed) {
-  SoftMpcConfig cfg;
+void expect_every_term_matches_numerical_derivatives(const D& dyn, const double* x0, unsigned seed,
+                                                     SoftMpcConfig cfg = SoftMpcConfig{}) {
   cfg.horizon = 8;
   SoftMpcObjective<D> obj(dyn, cfg);
   // Scene in which every term is active: a pedestrian, a disc and a wall near the path.
   Forecast f(cfg.horizon, 3);
   const int j = f.add(1, 0.3);
-  for (int tau = 1; tau <= cfg.horizon; ++tau) f.at(j, tau) = Vec2(0.6 + 0.02 * tau, 0.3);
+  // Walking towards the robot's position (closing speed 0.1 m/s at dt = 0.2 s).
+  for (int tau = 1; tau <= cfg.horizon; ++tau) f.at(j, tau) = Vec2(0.6 - 0.02 * tau, 0.3);
   StaticObstacles obs;
   obs.discs.push_back({Vec2(0.8, -0.5), 0.2});
   obs.segments.push_back({Vec2(-1.0, 0.9), Vec2(3.0, 0.9)});
@@ -88,6 +88,65 @@ TEST(SoftMpcObjective, EveryTermMatchesNumericalDerivativesUnicycle) {
 TEST(SoftMpcObjective, EveryTermMatchesNumericalDerivativesDoubleIntegrator) {
   const double x0[4] = {0.0, 0.0, 0.5, 0.1};
   expect_every_term_matches_numerical_derivatives(DoubleIntegrator{}, x0, 12u);
+}
+
+TEST(SoftMpcObjective, EveryTermMatchesNumericalDerivativesWithTheShapedPenalty) {
+  SoftMpcConfig cfg;
+  cfg.radius_weight_scale_m = 0.3;
+  cfg.closing_margin_s = 1.0;
+  const double x0[5] = {0.0, 0.0, 0.2, 0.5, 0.1};
+  expect_every_term_matches_numerical_derivatives(Unicycle{}, x0, 13u, cfg);
+}
+
+// Two pedestrians, H = 2, dt = 0.2 s. Pedestrian 1 walks straight at the robot at 0.5 m/s,
+// pedestrian 2 walks away from it: only the first gets the closing margin 1 s x 0.5 m/s, and
+// each step's rows are divided by (1 + q_tau / l).
+TEST(SoftMpcObjective, ClosingMarginAndRadiusNormalisationShapeTheRows) {
+  SoftMpcConfig cfg;
+  cfg.horizon = 2;
+  cfg.radius_weight_scale_m = 0.5;
+  cfg.closing_margin_s = 1.0;
+  const Unicycle uni;
+  SoftMpcObjective<Unicycle> obj(uni, cfg), plain(uni, [] {
+    SoftMpcConfig c;
+    c.horizon = 2;
+    return c;
+  }());
+  Forecast f(2, 2);
+  const int a = f.add(1, 0.25), b = f.add(2, 0.25);
+  f.at(a, 1) = Vec2(1.2, 0.0);
+  f.at(a, 2) = Vec2(1.1, 0.0);  // towards the robot at 0.5 m/s
+  f.at(b, 1) = Vec2(0.0, 1.3);
+  f.at(b, 2) = Vec2(0.0, 1.4);  // away from it
+  const double q[2] = {0.1, 0.4};
+  const double x0[5] = {0, 0, 0, 0, 0};
+  ASSERT_EQ(obj.set_problem(x0, MpcReference{}, f, q, StaticObstacles{}, nullptr),
+            MpcStatus::kConverged);
+  ASSERT_EQ(plain.set_problem(x0, MpcReference{}, f, q, StaticObstacles{}, nullptr),
+            MpcStatus::kConverged);
+  const double u[4] = {0.0, 0.0, 0.0, 0.0};  // the robot stays at the origin
+  std::vector<double> r(obj.num_residuals()), r0(plain.num_residuals());
+  ASSERT_TRUE(obj.evaluate(u, r.data(), nullptr));
+  ASSERT_TRUE(plain.evaluate(u, r0.data(), nullptr));
+  const double s = cfg.penalty_softness_m, m = cfg.margin_target_m(), w = cfg.weights.pedestrian;
+  const auto psi = [&](double d, double margin) {
+    const double sp = s * std::log1p(std::exp((margin - d) / s));
+    return w * sp * sp;
+  };
+  for (int tau = 1; tau <= 2; ++tau) {
+    const double qt = q[tau - 1];
+    const double d_a = f.at(a, tau).norm() - 0.6 - qt, d_b = f.at(b, tau).norm() - 0.6 - qt;
+    const double row = r[obj.term_offset(MpcTerm::kPedestrians) + tau - 1];
+    const double row0 = r0[plain.term_offset(MpcTerm::kPedestrians) + tau - 1];
+    const double scale = 1.0 / ((1.0 + qt / 0.5) * (1.0 + qt / 0.5));
+    const double want = scale * (psi(d_a, m + 0.5) + psi(d_b, m));
+    EXPECT_NEAR(row * row, want, 1e-9 * want) << tau;
+    EXPECT_NEAR(row0 * row0, psi(d_a, m) + psi(d_b, m), 1e-9 * want) << tau;
+  }
+  // The worst violation counts the closing margin too: pedestrian 1 at tau = 2.
+  double wp = 0, wo = 0;
+  obj.worst_violations(&wp, &wo);
+  EXPECT_NEAR(wp, m + 0.5 - (1.1 - 0.6 - 0.4), 1e-12);
 }
 
 TEST(SoftMpcObjective, PenaltyRowSquaredIsTheSumOfPsi) {
@@ -432,6 +491,15 @@ TEST(SoftMpcConfig, ValidateNamesTheField) {
   c = SoftMpcConfig{};
   c.q_cap_m = std::numeric_limits<double>::infinity();
   EXPECT_EQ(field_of(c), "SoftMpcConfig::q_cap_m");
+  c = SoftMpcConfig{};
+  c.radius_weight_scale_m = 0.0;
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::radius_weight_scale_m");
+  c.radius_weight_scale_m = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(c), "none");
+  c.closing_margin_s = -0.1;
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::closing_margin_s");
+  c.closing_margin_s = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::closing_margin_s");
   c = SoftMpcConfig{};
   c.weights.pedestrian = std::nan("");
   EXPECT_EQ(field_of(c), "MpcWeights::pedestrian");

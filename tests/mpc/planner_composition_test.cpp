@@ -72,6 +72,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
   EXPECT_EQ(c.nominal_restarts, 0);
+  EXPECT_EQ(c.mpc.radius_weight_scale_m, 0.3);
+  EXPECT_EQ(c.mpc.closing_margin_s, 1.0);
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -83,6 +85,9 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_FALSE(p.contingency.include_evasive);
   EXPECT_EQ(p.nominal_restarts, 0);
   EXPECT_EQ(p.mpc.q_cap_m, SoftMpcConfig{}.q_cap_m);
+  // The paper's objective: every step weighs the same, no closing-speed margin.
+  EXPECT_TRUE(std::isinf(p.mpc.radius_weight_scale_m));
+  EXPECT_EQ(p.mpc.closing_margin_s, 0.0);
   EXPECT_NO_THROW(c.validate());
   EXPECT_NO_THROW(p.validate());
 }

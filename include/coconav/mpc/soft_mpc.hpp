@@ -93,6 +93,16 @@ struct SoftMpcConfig {
   /// below 1 the far, wide calibrated sets shape the plan less than the near ones (1: all equal,
   /// the paper's objective).
   double pedestrian_discount = 1.0;
+  /// Radius-normalised pedestrian penalty, metres, > 0: the pedestrian residual of step tau is
+  /// divided by (1 + q_used(tau) / radius_weight_scale_m), q_used the radius after the caps. A
+  /// metre of intrusion into a wide, long-horizon set then weighs less than a metre into a
+  /// narrow, near one, as the chance of a contact does. +inf (default): off, every step weighs
+  /// the same (the paper's objective).
+  double radius_weight_scale_m = std::numeric_limits<double>::infinity();
+  /// Closing-speed margin, seconds, >= 0: a pedestrian whose forecast approaches the robot's
+  /// current position at c m/s (first forecast step, c >= 0) is kept closing_margin_s x c metres
+  /// farther away at every step, on top of margin_buffer_m. 0 (default): off.
+  double closing_margin_s = 0.0;
   double goal_slowdown_radius_m = 1.0;  ///< v_ref = v_des min(1, ||goal - p_0|| / radius)
   MpcWeights weights;
   MpcBackend backend = MpcBackend::kTiny;
@@ -136,6 +146,10 @@ struct SoftMpcConfig {
     detail::require(q_cap_exempt_steps >= 0, "SoftMpcConfig::q_cap_exempt_steps", "must be >= 0");
     detail::require(pedestrian_discount > 0.0 && pedestrian_discount <= 1.0,
                     "SoftMpcConfig::pedestrian_discount", "must be in (0, 1]");
+    detail::require(radius_weight_scale_m > 0.0, "SoftMpcConfig::radius_weight_scale_m",
+                    "must be > 0 (+inf: off)");
+    detail::require(std::isfinite(closing_margin_s) && closing_margin_s >= 0.0,
+                    "SoftMpcConfig::closing_margin_s", "must be finite and >= 0");
     detail::require(std::isfinite(goal_slowdown_radius_m) && goal_slowdown_radius_m > 0.0,
                     "SoftMpcConfig::goal_slowdown_radius_m", "must be finite and > 0");
     weights.validate();
@@ -276,6 +290,7 @@ class SoftMpcObjective {
     jacobian_.setZero(num_residuals_, n_);
     reference_.assign(static_cast<std::size_t>(h) + 1, Vec2::Zero());
     q_pen_.assign(static_cast<std::size_t>(h), 0.0);
+    ped_extra_.assign(static_cast<std::size_t>(config.max_pedestrians), 0.0);
     ped_index_.assign(static_cast<std::size_t>(config.max_pedestrians), 0);
     ped_dist_.assign(static_cast<std::size_t>(config.max_pedestrians), 0.0);
     ped_radius_.assign(static_cast<std::size_t>(config.max_pedestrians), 0.0);
@@ -411,6 +426,14 @@ class SoftMpcObjective {
       const int j = ped_index_[static_cast<std::size_t>(i)];
       ped_radius_[static_cast<std::size_t>(i)] = forecast.radius(j);
       for (int tau = 1; tau <= h; ++tau) ped(i, tau) = forecast.at(j, tau);
+      double extra = 0.0;
+      if (config_.closing_margin_s > 0.0 && h >= 2) {
+        const Vec2 v = (forecast.at(j, 2) - forecast.at(j, 1)) / dyn_.dt();
+        const Vec2 to_robot = p0 - forecast.at(j, 1);
+        const double n = to_robot.norm();
+        if (n > 1e-9) extra = config_.closing_margin_s * std::max(0.0, v.dot(to_robot) / n);
+      }
+      ped_extra_[static_cast<std::size_t>(i)] = extra;
     }
     num_discs_ = std::min(static_cast<int>(obstacles.discs.size()), config_.max_discs);
     num_segments_ = std::min(static_cast<int>(obstacles.segments.size()), config_.max_segments);
@@ -500,10 +523,12 @@ class SoftMpcObjective {
       const Vec2 p = pos(tau);
       const double q = q_pen_[static_cast<std::size_t>(tau - 1)];
       PenaltySum ped_sum, disc_sum, seg_sum;
+      const double sw_ped = sw_ped_tau_[static_cast<std::size_t>(tau - 1)] /
+                            (1.0 + std::max(q, 0.0) / config_.radius_weight_scale_m);
       for (int i = 0; i < num_peds_; ++i) {
         const Vec2 e = p - ped(i, tau);
-        add_penalty(ped_sum, e, rr + ped_radius_[static_cast<std::size_t>(i)] + q, m_ped,
-                    sw_ped_tau_[static_cast<std::size_t>(tau - 1)]);
+        add_penalty(ped_sum, e, rr + ped_radius_[static_cast<std::size_t>(i)] + q,
+                    m_ped + ped_extra_[static_cast<std::size_t>(i)], sw_ped);
       }
       for (int i = 0; i < num_discs_; ++i) {
         const DiscObstacle& d = discs_[static_cast<std::size_t>(i)];
@@ -531,7 +556,7 @@ class SoftMpcObjective {
       for (int i = 0; i < num_peds_; ++i) {
         const double d =
             (p - ped(i, tau)).norm() - (rr + ped_radius_[static_cast<std::size_t>(i)]) - q;
-        wp = std::max(wp, config_.margin_target_m() - d);
+        wp = std::max(wp, config_.margin_target_m() + ped_extra_[static_cast<std::size_t>(i)] - d);
       }
       for (int i = 0; i < num_discs_; ++i) {
         const DiscObstacle& dc = discs_[static_cast<std::size_t>(i)];
@@ -693,6 +718,7 @@ class SoftMpcObjective {
   std::vector<Vec2> reference_;
   double v_ref_ = 0.0;
   std::vector<double> q_pen_;
+  std::vector<double> ped_extra_;  // closing-speed margin of each penalised pedestrian, metres
   int num_peds_ = 0, ignored_peds_ = 0, num_discs_ = 0, num_segments_ = 0, ignored_obstacles_ = 0;
   std::vector<int> ped_index_;
   std::vector<double> ped_dist_;
