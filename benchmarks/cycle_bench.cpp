@@ -5,8 +5,12 @@
 //
 // BM_Cycle runs the MPC iteration-limited (time budget and planner deadline +inf) so that the
 // timings measure the work, not the budget; BM_CycleDefaultBudget keeps the shipped defaults
-// (150 us soft budget, 50 ms deadline). Each iteration advances the scene by one step (its cost,
-// BM_SceneAdvance, is below 0.5 % of a cycle) and executes the planner's command.
+// (150 us soft budget, 50 ms deadline). BM_CycleShapedPenalty is BM_Cycle with the MPC's
+// shaped pedestrian penalty (radius normalisation 0.3 m, closing-speed margin 1 s) and
+// BM_CyclePaper with the paper's Algorithm 1 (paper_planner_config()), both at 12 pedestrians and
+// H = 12, so that one run gives the cost ratios of those choices. Each iteration advances the scene
+// by one step (its cost, BM_SceneAdvance, is below 0.5 % of a cycle) and executes the planner's
+// command.
 
 #include <benchmark/benchmark.h>
 
@@ -25,8 +29,16 @@ using Planner = coconav::CoCoNavPlanner<coconav::Unicycle>;
 
 constexpr int kWarmupCycles = 50;
 
-coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget) {
-  coconav::PlannerConfig cfg;
+enum class Variant { kComposition, kShapedPenalty, kPaper };
+
+coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
+                                            Variant variant = Variant::kComposition) {
+  coconav::PlannerConfig cfg =
+      variant == Variant::kPaper ? coconav::paper_planner_config() : coconav::PlannerConfig{};
+  if (variant == Variant::kShapedPenalty) {
+    cfg.mpc.radius_weight_scale_m = 0.3;
+    cfg.mpc.closing_margin_s = 1.0;
+  }
   cfg.horizon = horizon;
   cfg.max_pedestrians = 128;  // track capacity above the largest crowd: no overflow exceptions
   if (!default_budget) {
@@ -36,13 +48,14 @@ coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget) {
   return cfg;
 }
 
-void run_cycles(benchmark::State& state, bool default_budget) {
+void run_cycles(benchmark::State& state, bool default_budget,
+                Variant variant = Variant::kComposition) {
   const int peds = static_cast<int>(state.range(0));
   const int horizon = static_cast<int>(state.range(1));
   const coconav::Unicycle robot;
   Planner planner(robot,
                   coconav::ConstantVelocityPredictor(coconav::ConstantVelocityConfig{8, horizon}),
-                  bench_planner_config(horizon, default_budget));
+                  bench_planner_config(horizon, default_budget, variant));
   CrowdSceneConfig scene_cfg;
   scene_cfg.pedestrians = peds;
   CrowdScene scene(scene_cfg);
@@ -98,6 +111,20 @@ void BM_CycleDefaultBudget(benchmark::State& state) { run_cycles(state, true); }
 BENCHMARK(BM_CycleDefaultBudget)
     ->ArgNames({"peds", "horizon"})
     ->ArgsProduct({{12, 48}, {12}})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_CycleShapedPenalty(benchmark::State& state) {
+  run_cycles(state, false, Variant::kShapedPenalty);
+}
+BENCHMARK(BM_CycleShapedPenalty)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_CyclePaper(benchmark::State& state) { run_cycles(state, false, Variant::kPaper); }
+BENCHMARK(BM_CyclePaper)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_SceneAdvance(benchmark::State& state) {

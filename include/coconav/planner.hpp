@@ -79,16 +79,11 @@ inline ContingencyConfig composition_contingency_defaults() {
   return c;
 }
 /// SoftMpcConfig of the `coconav` composition: the MPC's own defaults (radii capped at 5 m in
-/// the penalties; smaller caps let the plan pass closer and were measured to collide more), with
-/// the shaped pedestrian penalty: rows divided by (1 + q / 0.3 m), so that wide long-horizon sets
-/// bend the plan less than narrow near ones, and a closing-speed margin of 1 s x the speed at
-/// which a pedestrian approaches the robot (docs/results.md, lever table).
-inline SoftMpcConfig composition_mpc_defaults() noexcept {
-  SoftMpcConfig m;
-  m.radius_weight_scale_m = 0.3;
-  m.closing_margin_s = 1.0;
-  return m;
-}
+/// the penalties; smaller caps let the plan pass closer and were measured to collide more). The
+/// shaped pedestrian penalty (radius_weight_scale_m, closing_margin_s) is not used: on seeds not
+/// used to choose it, it traded collisions for speed (docs/results.md, "Seeds not used for
+/// choosing").
+inline SoftMpcConfig composition_mpc_defaults() noexcept { return SoftMpcConfig{}; }
 /// SafetyFilterConfig of the `coconav` composition.
 inline SafetyFilterConfig composition_filter_defaults() noexcept {
   SafetyFilterConfig f;
@@ -121,8 +116,7 @@ enum class CalibrationFeedback {
 /// The defaults are the `coconav` composition (docs/guarantees.md, docs/results.md): max joint
 /// score, feedback against q^eff, pedestrians certified over H_c = 3 steps with the braking
 /// continuation (preferred, held to the horizon), evasive contingencies, the least-violating
-/// fallback, obstacle recovery in the certifier, no restart of the relaxed planner, and the
-/// shaped MPC pedestrian penalty (rows divided by 1 + q / 0.3 m, closing-speed margin 1 s).
+/// fallback, obstacle recovery in the certifier, and no restart of the relaxed planner.
 /// `paper_planner_config()` returns the paper's Algorithm 1 (`coconav-paper`).
 struct PlannerConfig {
   int horizon = 12;          ///< H, planning/forecast/calibration steps

@@ -72,8 +72,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
   EXPECT_EQ(c.nominal_restarts, 0);
-  EXPECT_EQ(c.mpc.radius_weight_scale_m, 0.3);
-  EXPECT_EQ(c.mpc.closing_margin_s, 1.0);
+  EXPECT_TRUE(std::isinf(c.mpc.radius_weight_scale_m));  // shaped penalty measured, not adopted
+  EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
