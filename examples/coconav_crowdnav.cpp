@@ -32,6 +32,9 @@ const char* kUsage =
     "  --method LIST     comma separated method names or all (default all)\n"
     "  --shift           mid-episode crowd distribution shift (t = 10 s)\n"
     "  --robot-aware     pedestrians react to the robot (default: robot-blind)\n"
+    "  --exit-clearance M  flows: a pedestrian leaving the area within M metres of the robot\n"
+    "                    walks on and respawns only once M metres away (default 0: respawn\n"
+    "                    on crossing the exit line)\n"
     "  --continuous      one deployment per configuration: the trials run in seed order and\n"
     "                    the CoCoNav-family calibrators carry over from episode to episode\n"
     "  --time-limit SEC  episode time limit (default 90)\n"
@@ -134,6 +137,7 @@ int main(int argc, char** argv) {
   bool shift = false, robot_aware = false, quiet = false, scenario_given = false,
        continuous = false;
   double time_limit = 90.0;
+  double exit_clearance = 0.0;
   std::string json_path, csv_path, figures_dir;
   std::string method_arg = "all";
   std::vector<ev::PlannerOverride> overrides;
@@ -175,6 +179,12 @@ int main(int argc, char** argv) {
       shift = true;
     } else if (arg == "--robot-aware") {
       robot_aware = true;
+    } else if (arg == "--exit-clearance") {
+      const std::string v = value();
+      char* end = nullptr;
+      exit_clearance = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(exit_clearance) || exit_clearance < 0.0)
+        usage_error("--exit-clearance must be a finite number >= 0, got '" + v + "'");
     } else if (arg == "--continuous") {
       continuous = true;
     } else if (arg == "--time-limit") {
@@ -236,6 +246,7 @@ int main(int argc, char** argv) {
       ev::BatchConfig batch;
       batch.scenario.shift.enabled = shift;
       batch.scenario.robot_aware = robot_aware;
+      batch.scenario.exit_clearance_m = exit_clearance;
       batch.episode.time_limit_s = time_limit;
       batch.episode.record_trace = !figures_dir.empty();
       batch.episode.record_predictions = !figures_dir.empty();
@@ -279,6 +290,7 @@ int main(int argc, char** argv) {
           << ",\"shift\":" << (shift ? "true" : "false")
           << ",\"robot_aware\":" << (robot_aware ? "true" : "false")
           << ",\"continuous\":" << (continuous ? "true" : "false")
+          << ",\"exit_clearance_m\":" << ev::json_number(exit_clearance)
           << ",\"time_limit_s\":" << ev::json_number(time_limit)
           << ",\"planning_dt_s\":" << ev::json_number(batch.episode.planning_dt_s)
           << ",\"substeps\":" << batch.episode.substeps << ",\"shard\":\"" << shard_i << "/"

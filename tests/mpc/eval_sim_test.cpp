@@ -4,9 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -178,6 +180,48 @@ TEST(Scenarios, GeometryAndDensity) {
     if (f != ev::FlowKind::kUnstructured) {
       EXPECT_GT(w.respawns(), 0);
     }
+  }
+}
+
+// Robot parked on the opposing flow's exit line: with exit_clearance_m = 3 no track vanishes
+// within 3 m of it (the walkers go on and respawn farther away); with the default they do.
+TEST(Scenarios, ExitClearanceKeepsWalkersFromVanishingNextToTheRobot) {
+  const auto closest_vanishing = [](double exit_clearance, int* respawns) {
+    ev::ScenarioConfig c;
+    c.flow = ev::FlowKind::kOpposing;
+    c.num_pedestrians = 12;
+    c.exit_clearance_m = exit_clearance;
+    ev::CrowdWorld w(c, 7);
+    const ev::ExternalAgent robot{Vec2(5.0, 0.0), Vec2::Zero()};
+    std::vector<PedestrianObservation> prev, cur;
+    w.pedestrians(prev);
+    double closest = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 1200; ++k) {
+      w.advance(0.05, robot);
+      w.pedestrians(cur);
+      EXPECT_EQ(cur.size(), 12u);
+      for (const auto& p : prev) {
+        const bool kept = std::any_of(cur.begin(), cur.end(),
+                                      [&](const PedestrianObservation& q) { return q.id == p.id; });
+        if (!kept) closest = std::min(closest, (p.position - robot.position).norm());
+      }
+      prev = cur;
+    }
+    *respawns = w.respawns();
+    return closest;
+  };
+  int respawns_default = 0, respawns_clear = 0;
+  EXPECT_LT(closest_vanishing(0.0, &respawns_default), 3.0);
+  EXPECT_GE(closest_vanishing(3.0, &respawns_clear), 3.0 - 0.1);  // one step of walking
+  EXPECT_GT(respawns_default, 0);
+  EXPECT_GT(respawns_clear, 0);
+  ev::ScenarioConfig bad;
+  bad.exit_clearance_m = -1.0;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "negative exit clearance accepted";
+  } catch (const coconav::ConfigError& e) {
+    EXPECT_EQ(e.field(), "ScenarioConfig::exit_clearance_m");
   }
 }
 

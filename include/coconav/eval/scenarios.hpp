@@ -105,8 +105,13 @@ struct ScenarioConfig {
   double min_goal_distance_m = 4.0;      ///< unstructured goals are at least this far away
   double spawn_spacing_m = 1.0;          ///< desired centre spacing at (re)spawn, metres
   double spawn_robot_clearance_m = 1.0;  ///< desired surface clearance to the robot at respawn
-  double stuck_factor = 3.0;             ///< re-target after stuck_factor * (dist/speed) + 10 s
-  bool robot_aware = false;              ///< pedestrians react to the robot (default: blind)
+  /// Flow scenarios: a pedestrian that crosses the exit line closer than this (centre distance,
+  /// metres) to the robot keeps walking on, out of the area, and respawns only once it is this
+  /// far away, so that nobody vanishes next to the robot (a vanished track within the relevance
+  /// radius is a perception exception B_k). 0 (default): respawn on crossing the exit line.
+  double exit_clearance_m = 0.0;
+  double stuck_factor = 3.0;  ///< re-target after stuck_factor * (dist/speed) + 10 s
+  bool robot_aware = false;   ///< pedestrians react to the robot (default: blind)
   SocialForceConfig social_force;
   ShiftConfig shift;
 
@@ -120,6 +125,8 @@ struct ScenarioConfig {
     coconav::detail::require(endpoint_x_min_m <= endpoint_x_max_m,
                              "ScenarioConfig::endpoint_x_min_m",
                              "must not exceed endpoint_x_max_m");
+    coconav::detail::require(std::isfinite(exit_clearance_m) && exit_clearance_m >= 0.0,
+                             "ScenarioConfig::exit_clearance_m", "must be finite and >= 0");
     coconav::detail::require(num_obstacles >= 0, "ScenarioConfig::num_obstacles",
                              "must be non-negative");
     coconav::detail::require(
@@ -338,6 +345,18 @@ class CrowdWorld final : public World {
   }
 
   void handle_goal(Pedestrian& p) {
+    const bool leaving =
+        p.exit_goal && config_.flow != FlowKind::kUnstructured &&
+        (crossed_exit(p) || (p.goal - p.position).norm() <= config_.goal_reached_m);
+    if (config_.exit_clearance_m > 0.0 && leaving &&
+        (robot_.position - p.position).norm() < config_.exit_clearance_m) {
+      // Walk on out of the area (the goal stays 2 m ahead along the flow) until far enough from
+      // the robot; the goal time is renewed so that the walk is not taken for being stuck.
+      p.goal =
+          p.position + (config_.flow == FlowKind::kOpposing ? Vec2(0.0, -2.0) : Vec2(2.0, 0.0));
+      p.goal_set_time_s = time_s_;
+      return;
+    }
     const double dist = (p.goal - p.position).norm();
     const bool reached = dist <= config_.goal_reached_m || crossed_exit(p);
     const double allowed =
