@@ -42,6 +42,17 @@ case "$mode" in
     expect_usage_error "non-integral integer" --set mpc.max_iterations=2.5
     expect_usage_error "rejected value" --set certifier.d_safe_m=-0.1
     expect_usage_error "second --set bad" --set certifier.d_safe_m=0.2 --set mpc.weight.pedestrian=1
+    # Other bad options print the usage after their one-line message: exit 2, message first.
+    for v in -1 far; do
+      rc=0
+      "$app" --quiet --trials 1 --peds 4 --scenario opposing --method coconav \
+        --exit-clearance "$v" > "$tmp/out" 2> "$tmp/err" || rc=$?
+      if [ "$rc" = 2 ] && head -n 1 "$tmp/err" | grep -q -- "--exit-clearance" && [ ! -s "$tmp/out" ]; then
+        echo "ok   --exit-clearance $v: $(head -n 1 "$tmp/err")"
+      else
+        echo "FAIL --exit-clearance $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
+      fi
+    done
     # The whole text first: grep -q on a pipe may exit before the app has written it all, and
     # the app's SIGPIPE then fails the pipeline (pipefail).
     "$app" --help > "$tmp/help"
