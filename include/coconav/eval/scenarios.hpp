@@ -345,10 +345,10 @@ class CrowdWorld final : public World {
   }
 
   void handle_goal(Pedestrian& p) {
-    const bool leaving =
-        p.exit_goal && config_.flow != FlowKind::kUnstructured &&
-        (crossed_exit(p) || (p.goal - p.position).norm() <= config_.goal_reached_m);
-    if (config_.exit_clearance_m > 0.0 && leaving &&
+    const double dist = (p.goal - p.position).norm();
+    const bool reached = dist <= config_.goal_reached_m || crossed_exit(p);
+    if (reached && p.exit_goal && config_.flow != FlowKind::kUnstructured &&
+        config_.exit_clearance_m > 0.0 &&
         (robot_.position - p.position).norm() < config_.exit_clearance_m) {
       // Walk on out of the area (the goal stays 2 m ahead along the flow) until far enough from
       // the robot; the goal time is renewed so that the walk is not taken for being stuck.
@@ -357,8 +357,6 @@ class CrowdWorld final : public World {
       p.goal_set_time_s = time_s_;
       return;
     }
-    const double dist = (p.goal - p.position).norm();
-    const bool reached = dist <= config_.goal_reached_m || crossed_exit(p);
     const double allowed =
         config_.stuck_factor * (config_.min_goal_distance_m + area()) / p.preferred_speed_mps +
         10.0;
