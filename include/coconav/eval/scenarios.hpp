@@ -347,8 +347,8 @@ class CrowdWorld final : public World {
   void handle_goal(Pedestrian& p) {
     const double dist = (p.goal - p.position).norm();
     const bool reached = dist <= config_.goal_reached_m || crossed_exit(p);
-    if (reached && p.exit_goal && config_.flow != FlowKind::kUnstructured &&
-        config_.exit_clearance_m > 0.0 &&
+    // exit_goal is set only in the flow scenarios.
+    if (reached && p.exit_goal && config_.exit_clearance_m > 0.0 &&
         (robot_.position - p.position).norm() < config_.exit_clearance_m) {
       // Walk on out of the area (the goal stays 2 m ahead along the flow) until far enough from
       // the robot; the goal time is renewed so that the walk is not taken for being stuck.
