@@ -135,11 +135,15 @@ class Crowd {
   long births_ = 0;
 };
 
-int run() {
+// `evasive`: the measured option SafetyFilterConfig::evasive_continuations on top of the
+// defaults (its continuations reuse the filter's scratch roll-out).
+int run(bool evasive) {
   using Planner = CoCoNavPlanner<Unicycle>;
   g_backtrace = std::getenv("COCONAV_ALLOC_BACKTRACE") != nullptr;
   const Unicycle robot;
   PlannerConfig cfg;  // defaults: H = 12, 64 tracks, 150 us MPC budget, 50 ms deadline
+  cfg.filter.evasive_continuations = evasive;
+  std::printf("%s\n", evasive ? "defaults + evasive continuations" : "defaults");
   Planner planner(robot, ConstantVelocityPredictor{}, cfg);
   Crowd crowd(40);
   std::vector<PedestrianObservation> seen;
@@ -247,4 +251,4 @@ int run() {
 }  // namespace
 }  // namespace coconav
 
-int main() { return coconav::run(); }
+int main() { return coconav::run(false) | coconav::run(true); }

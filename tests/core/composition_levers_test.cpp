@@ -139,6 +139,106 @@ TEST(BrakingContinuation, FilterRejectsARolloutWhoseBrakeCannotStopInTime) {
   EXPECT_TRUE(guarded.certify(z, lib, cert, far.forecast, far.q.data(), far.obstacles).certified);
 }
 
+TEST(EvasiveContinuation, FirstControlThenTheTailAsTheLibraryWouldBuildIt) {
+  Scene s;
+  ContingencyLibrary<Unicycle> lib(s.dyn, ContingencyConfig{}, kH);
+  const Rollout z = s.straight(1.0);
+  Rollout c, b;
+  c.resize(kH, 5, 2);
+  b.resize(kH, 5, 2);
+  // The brake as the tail is the braking continuation, bit for bit.
+  EXPECT_EQ(lib.continuation(z, ContingencyRequest{ContingencyKind::kBrake, 1.0, 0.0}, c),
+            lib.braking_continuation(z, b));
+  EXPECT_TRUE(c.states == b.states);
+  // Keep speed and turn left: u_0 of z, then (v of u_0, +w), never stopping.
+  const ContingencyRequest& keep_left = lib.evasive_tail(0);
+  ASSERT_EQ(keep_left.kind, ContingencyKind::kKeepTurnLeft);
+  EXPECT_EQ(lib.continuation(z, keep_left, c), kH);
+  EXPECT_DOUBLE_EQ(c.controls(0, 0), z.controls(0, 0));
+  EXPECT_DOUBLE_EQ(c.controls(1, 0), z.controls(1, 0));
+  for (int t = 1; t < kH; ++t) {
+    EXPECT_DOUBLE_EQ(c.controls(0, t), 1.0) << "t = " << t;
+    EXPECT_DOUBLE_EQ(c.controls(1, t), ContingencyConfig{}.evasive_turn_rate_radps);
+  }
+  EXPECT_GT(c.positions.back().y(), 0.5);
+  // Side-step right: its turning phases count from x_1 (steps 1-3 turn right, 4-6 back).
+  const ContingencyRequest& step_right = lib.evasive_tail(3);
+  ASSERT_EQ(step_right.kind, ContingencyKind::kSideStepRight);
+  lib.continuation(z, step_right, c);
+  const int n = ContingencyConfig{}.side_step_turn_steps;
+  for (int t = 1; t < kH; ++t) {
+    const double w = t <= n ? step_right.turn_rate_radps
+                     : t <= 2 * n ? -step_right.turn_rate_radps
+                                  : 0.0;
+    EXPECT_DOUBLE_EQ(c.controls(1, t), w) << "t = " << t;
+  }
+  EXPECT_LT(c.positions.back().y(), -0.3);
+  // A tail the model cannot express (no reversing) and a wrong size give non-finite roll-outs.
+  EXPECT_EQ(lib.continuation(z, ContingencyRequest{ContingencyKind::kBackOff, 1.0, 0.0}, c), kH);
+  EXPECT_FALSE(c.all_finite());
+  Rollout wrong;
+  wrong.resize(kH + 1, 5, 2);
+  lib.continuation(z, keep_left, wrong);
+  EXPECT_FALSE(wrong.all_finite());
+}
+
+// Head-on at 1.5 m/s from 2 m ahead, as HeadOn below.
+struct HeadOnWalker : Scene {
+  HeadOnWalker() {
+    const int j = forecast.add(9, 0.25);
+    for (int tau = 1; tau <= kH; ++tau) forecast.at(j, tau) = Vec2(2.0 - 0.3 * tau, 0.0);
+  }
+};
+
+// A walker 3.2 m ahead, 0.4 m to the right of the robot's line, coming at 1.5 m/s: wherever the
+// robot stops it is walked past within 0.4 m, but turning left at speed clears it.
+struct PassingWalker : Scene {
+  PassingWalker() {
+    const int j = forecast.add(11, 0.25);
+    for (int tau = 1; tau <= kH; ++tau) forecast.at(j, tau) = Vec2(3.2 - 0.3 * tau, -0.4);
+  }
+};
+
+TEST(EvasiveContinuation, StandsInForABrakeThatIsWalkedInto) {
+  PassingWalker s;
+  CertifierConfig cc;
+  cc.pedestrian_horizon = 1;
+  const Certifier cert(cc);
+  ContingencyLibrary<Unicycle> lib(s.dyn, ContingencyConfig{}, kH);
+  lib.generate(s.x0, s.u_prev);
+  const Rollout z = s.straight(1.0);
+  ASSERT_TRUE(cert.certify(z, s.forecast, s.q.data(), s.obstacles).certified);
+  SafetyFilterConfig brake_only;
+  brake_only.braking_continuation = true;
+  brake_only.continuation_hold_steps = kH;
+  brake_only.continuation_rule = ContinuationRule::kPreferred;
+  SafetyFilterConfig evasive = brake_only;
+  evasive.evasive_continuations = true;
+  SafetyFilter<Unicycle> a(brake_only, kH), b(evasive, kH);
+  const Certificate ca = a.certify(z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_FALSE(ca.certified);
+  EXPECT_EQ(ca.binding, Binding::kPedestrian);
+  const Certificate cb = b.certify(z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_TRUE(cb.certified);
+  EXPECT_GE(cb.margin, 0.0);
+  // The same roll-out is now in the strong tier.
+  EXPECT_FALSE(a.select(&z, lib, cert, s.forecast, s.q.data(), s.obstacles).continuation_certified);
+  const FilterDecision& d = b.select(&z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_EQ(d.mode, Mode::kNominal);
+  EXPECT_TRUE(d.continuation_certified);
+  // Without the braking continuation the option changes nothing.
+  SafetyFilterConfig off;
+  off.evasive_continuations = true;
+  SafetyFilter<Unicycle> c(off, kH);
+  const Certificate own = cert.certify(z, s.forecast, s.q.data(), s.obstacles);
+  const Certificate cc2 = c.certify(z, lib, cert, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_EQ(cc2.certified, own.certified);
+  EXPECT_DOUBLE_EQ(cc2.margin, own.margin);
+  // A walker who blocks every continuation (head-on at the robot) still fails with it.
+  HeadOnWalker h;
+  EXPECT_FALSE(b.certify(z, lib, cert, h.forecast, h.q.data(), h.obstacles).certified);
+}
+
 TEST(EvasiveContingencies, OffByDefaultOnWhenAsked) {
   Scene s;
   ContingencyLibrary<Unicycle> paper(s.dyn, ContingencyConfig{}, kH);

@@ -11,6 +11,7 @@
 /// Which commands a candidate uses is decided by the customization point `ContingencyPolicy`.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -271,6 +272,15 @@ class ContingencyLibrary {
       requests_.push_back({ContingencyKind::kSideStepRight, 1.0, -w, v, n});
       requests_.push_back({ContingencyKind::kBackOff, 1.0, 0.0});
     }
+    {
+      const double w = config_.evasive_turn_rate_radps;
+      const double v = config_.side_step_speed_mps;
+      const int n = config_.side_step_turn_steps;
+      evasive_tails_[0] = {ContingencyKind::kKeepTurnLeft, 1.0, w};
+      evasive_tails_[1] = {ContingencyKind::kKeepTurnRight, 1.0, -w};
+      evasive_tails_[2] = {ContingencyKind::kSideStepLeft, 1.0, w, v, n};
+      evasive_tails_[3] = {ContingencyKind::kSideStepRight, 1.0, -w, v, n};
+    }
     candidates_.resize(requests_.size());
     for (Rollout& r : candidates_) r.resize(horizon, kNx, kNu);
     slot_request_.assign(requests_.size(), 0);
@@ -334,16 +344,30 @@ class ContingencyLibrary {
   /// there (SafetyFilterConfig::braking_continuation). Non-finite input, or a `z` or `out` of
   /// another size, gives a non-finite `out` (which no certificate accepts). Never allocates.
   int braking_continuation(const Rollout& z, Rollout& out) const noexcept {
+    return continuation(z, ContingencyRequest{ContingencyKind::kBrake, 1.0, 0.0}, out);
+  }
+
+  /// A continuation of `z` with any manoeuvre as its tail: z's first control u_0 (clamped to
+  /// U), then from x_1 the commands of `tail` as the library would build that candidate from
+  /// x_1 with u_prev = u_0 (ContingencyPolicy, its step index counted from x_1; kBrake:
+  /// `stop_control`), over the library's horizon. Sizes, return value and non-finite handling
+  /// as braking_continuation(); a tail the policy cannot express gives a non-finite `out` and
+  /// returns H. Used for the evasive continuations (SafetyFilterConfig::evasive_continuations).
+  /// Never allocates.
+  int continuation(const Rollout& z, const ContingencyRequest& tail, Rollout& out) const noexcept {
     const bool out_ok = out.horizon() == horizon_ && out.states.rows() == kNx &&
                         out.states.cols() == horizon_ + 1 && out.controls.rows() == kNu &&
                         out.positions.size() == static_cast<std::size_t>(horizon_) + 1;
-    if (!out_ok || z.horizon() < 1 || z.states.rows() != kNx || z.controls.rows() != kNu ||
-        z.states.cols() < 1) {
+    const auto poison = [&]() noexcept {
       const double nan = std::numeric_limits<double>::quiet_NaN();
       out.states.setConstant(nan);
       out.controls.setConstant(nan);
       for (Vec2& p : out.positions) p.setConstant(nan);
       return horizon_;
+    };
+    if (!out_ok || z.horizon() < 1 || z.states.rows() != kNx || z.controls.rows() != kNu ||
+        z.states.cols() < 1) {
+      return poison();
     }
     out.states.col(0) = z.states.col(0);
     for (int t = 0; t < horizon_; ++t) {
@@ -351,8 +375,12 @@ class ContingencyLibrary {
       double* u = out.controls.col(t).data();
       if (t == 0) {
         for (int i = 0; i < kNu; ++i) u[i] = z.controls(i, 0);
-      } else {
+      } else if (tail.kind == ContingencyKind::kBrake) {
         dyn_.stop_control(x, u);
+      } else if (!ContingencyPolicy<Dynamics>::command(dyn_, tail, out.states.col(1).data(),
+                                                       out.controls.col(0).data(), x, t - 1,
+                                                       u)) {
+        return poison();
       }
       for (int i = 0; i < kNu; ++i) {
         u[i] = detail::clamp(u[i], dyn_.control_lower(i), dyn_.control_upper(i));
@@ -371,6 +399,14 @@ class ContingencyLibrary {
       }
     }
     return standstill;
+  }
+
+  /// The tails of the evasive continuations (SafetyFilterConfig::evasive_continuations), built
+  /// from this library's evasive parameters whether or not it includes the evasive members:
+  /// keep speed and turn left / right, side-step left / right.
+  static constexpr int kEvasiveTails = 4;
+  const ContingencyRequest& evasive_tail(int i) const noexcept {
+    return evasive_tails_[static_cast<std::size_t>(i)];
   }
 
   /// Displacement per step below which a braking continuation counts as stopped, metres.
@@ -432,6 +468,7 @@ class ContingencyLibrary {
   ContingencyConfig config_;
   int horizon_;
   std::vector<ContingencyRequest> requests_;
+  std::array<ContingencyRequest, kEvasiveTails> evasive_tails_{};
   std::vector<Rollout> candidates_;
   std::vector<int> slot_request_;
   std::vector<double> secondary_;

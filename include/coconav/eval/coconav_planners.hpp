@@ -303,6 +303,9 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
                                       : v == 1.0 ? ContinuationRule::kPreferred
                                                  : static_cast<ContinuationRule>(99);
        }},
+      {"filter.evasive_continuations", true,
+       "evasive continuations when the braking one fails: 0 no, 1 yes",
+       [](PlannerConfig& c, double v) { c.filter.evasive_continuations = v != 0.0; }},
       {"filter.continuation_hold_steps", true, "steps the stopped continuation stays certified",
        [](PlannerConfig& c, double v) { c.filter.continuation_hold_steps = static_cast<int>(v); }},
       {"filter.fallback", true, "when nothing is certified: 0 brake (paper), 1 least violating",

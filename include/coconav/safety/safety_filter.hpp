@@ -70,6 +70,14 @@ struct SafetyFilterConfig {
   /// Whether the continuation is required of a certified roll-out or only preferred (ignored
   /// without braking_continuation).
   ContinuationRule continuation_rule = ContinuationRule::kRequired;
+  /// When the braking continuation of a roll-out is not certified, also try its evasive
+  /// continuations (its first control, then keep speed and turn left / right, or side-step
+  /// left / right: ContingencyLibrary::continuation with ContingencyLibrary::evasive_tail),
+  /// each certified against pedestrians over the whole horizon; the continuation is certified
+  /// when one of them is (the one of largest margin counts). In a crowd that does not see the
+  /// robot, stopping is often no safe state while stepping aside is. Ignored without
+  /// braking_continuation. Off by default (docs/guarantees.md).
+  bool evasive_continuations = false;
   FallbackRule fallback = FallbackRule::kBrake;  ///< what runs when nothing is certified
 };
 
@@ -109,7 +117,9 @@ class SafetyFilter {
 
   /// The certificate the filter requires of a roll-out `z` generated from x_k: the certifier's
   /// verdict on z, and, with SafetyFilterConfig::braking_continuation, on its braking
-  /// continuation too (certified only if both are; margin and binding of the worse one).
+  /// continuation too (certified only if both are; margin and binding of the worse one). With
+  /// SafetyFilterConfig::evasive_continuations, a certified evasive continuation stands in for
+  /// a braking continuation that is not.
   Certificate certify(const Rollout& z, const ContingencyLibrary<Dynamics>& library,
                       const Certifier& certifier, const Forecast& forecast, const double* q_eff,
                       const StaticObstacles& obstacles) noexcept {
@@ -126,8 +136,17 @@ class SafetyFilter {
     const int standstill = library.braking_continuation(z, continuation_);
     const int checked =
         standstill + (config_.continuation_hold_steps > 0 ? config_.continuation_hold_steps : 0);
-    const Certificate b = certifier.certify(continuation_, forecast, q_eff, obstacles,
-                                            checked < library.horizon() ? checked : 0);
+    Certificate b = certifier.certify(continuation_, forecast, q_eff, obstacles,
+                                      checked < library.horizon() ? checked : 0);
+    if (!b.certified && config_.evasive_continuations) {
+      Certificate best;
+      for (int i = 0; i < ContingencyLibrary<Dynamics>::kEvasiveTails; ++i) {
+        library.continuation(z, library.evasive_tail(i), continuation_);
+        const Certificate e = certifier.certify(continuation_, forecast, q_eff, obstacles, 0);
+        if (e.certified && (!best.certified || e.margin > best.margin)) best = e;
+      }
+      if (best.certified) b = best;
+    }
     if (!b.certified || b.margin < c.margin) {
       const bool both = c.certified && b.certified;
       c = b;
