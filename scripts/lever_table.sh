@@ -28,6 +28,7 @@ levers=(
   "shaped MPC penalty (radius normalisation 0.3 m + closing margin 1 s)|mpc.radius_weight_scale_m=0.3 mpc.closing_margin_s=1|"
   "closing-speed margin 1 s alone|mpc.closing_margin_s=1|"
   "evasive continuations|filter.evasive_continuations=1|"
+  "calibrator rate divided by tau (delay exponent 1)|delay_learning_rate_exponent=1|"
   "brake when nothing is certified|filter.fallback=0|"
   "one restart of the MPC|nominal_restarts=1|"
   "cruise 0.6 m/s|desired_speed_mps=0.6|"

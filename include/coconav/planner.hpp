@@ -135,6 +135,14 @@ struct PlannerConfig {
   /// exact (q = 0) nor saturates every horizon to +inf after a run of early misses. 0 restores
   /// the reference behaviour (q_0 = initial_threshold). ACI always starts at +inf.
   double initial_radius_rate_mps = 0.3;
+  /// Learning rate of horizon tau's calibrator divided by tau^p, p = this exponent, >= 0: the
+  /// score of horizon tau matures tau steps after its threshold was issued, so a correction
+  /// reaches the threshold tau steps late, and a rate that suits tau = 1 makes the long
+  /// horizons overshoot and swing (docs/calibration.md, "Feedback delay"). Scales
+  /// CpiConfig::learning_rate, QuantileTrackerConfig::learning_rate and AciConfig::learning_rate;
+  /// tau = 1 (Theorem 1's horizon) is never changed. 0: every horizon uses the configured rate
+  /// (the paper).
+  double delay_learning_rate_exponent = 0.0;
   /// Joint score of Eq. (compact_joint_score). kMax (per-pedestrian balls) gives the same joint
   /// event and Theorem 1 as the paper's kStacked, with radii that do not grow with the number
   /// of tracked pedestrians (docs/scoring.md).
@@ -175,6 +183,9 @@ struct PlannerConfig {
     detail::require(deadline_s > 0.0, "PlannerConfig::deadline_s", "must be > 0 (+inf: none)");
     detail::require(std::isfinite(initial_radius_rate_mps) && initial_radius_rate_mps >= 0.0,
                     "PlannerConfig::initial_radius_rate_mps", "must be finite and >= 0");
+    detail::require(std::isfinite(delay_learning_rate_exponent) &&
+                        delay_learning_rate_exponent >= 0.0,
+                    "PlannerConfig::delay_learning_rate_exponent", "must be finite and >= 0");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
                     "PlannerConfig::relevance_radius_m", "must be positive");
     detail::require(score == JointScore::kStacked || score == JointScore::kMax,
@@ -204,6 +215,31 @@ struct PlannerConfig {
     m.validate();
   }
 };
+
+/// The calibrator configuration of each horizon tau = 1..H (index tau-1) that CoCoNavPlanner
+/// builds from `c` at planning step `dt` (seconds): PlannerConfig::calibrator, with the learning
+/// rates divided by tau^p (PlannerConfig::delay_learning_rate_exponent, tau >= 2) and the prior
+/// thresholds initial_radius_rate_mps * tau * dt (PlannerConfig::initial_radius_rate_mps).
+inline std::vector<CalibratorConfig> planner_calibrator_configs(const PlannerConfig& c, double dt) {
+  std::vector<CalibratorConfig> out(static_cast<std::size_t>(c.horizon), c.calibrator);
+  if (c.delay_learning_rate_exponent > 0.0) {
+    for (int tau = 2; tau <= c.horizon; ++tau) {
+      const double f = std::pow(static_cast<double>(tau), -c.delay_learning_rate_exponent);
+      CalibratorConfig& h = out[static_cast<std::size_t>(tau - 1)];
+      h.cpi.learning_rate *= f;
+      h.quantile_tracker.learning_rate *= f;
+      h.aci.learning_rate *= f;
+    }
+  }
+  if (c.initial_radius_rate_mps > 0.0) {
+    for (int tau = 1; tau <= c.horizon; ++tau) {
+      const double q0 = c.initial_radius_rate_mps * tau * dt;
+      out[static_cast<std::size_t>(tau - 1)].cpi.initial_threshold = q0;
+      out[static_cast<std::size_t>(tau - 1)].quantile_tracker.initial_threshold = q0;
+    }
+  }
+  return out;
+}
 
 /// The paper's Algorithm 1 (`coconav-paper`): stacked joint score, feedback against q^raw,
 /// pedestrians certified at every tau, the paper's library, Z_br when nothing is certified, one
@@ -334,7 +370,7 @@ class CoCoNavPlanner {
         config_(validated(config)),
         history_(TrackHistoryConfig{config.history_length, config.max_pedestrians}),
         archive_(make_archive_config(config)),
-        calibrator_(per_horizon_calibrators(config, dynamics.dt())),
+        calibrator_(planner_calibrator_configs(config, dynamics.dt())),
         raw_forecast_(config.horizon, config.max_pedestrians),
         forecast_(config.horizon, config.max_pedestrians),
         nominal_(dynamics, make_mpc_config(config)),
@@ -594,17 +630,6 @@ class CoCoNavPlanner {
     m.robot_radius_m = c.certifier.robot_radius_m;
     m.d_safe_m = c.certifier.d_safe_m;
     return m;
-  }
-  static std::vector<CalibratorConfig> per_horizon_calibrators(const PlannerConfig& c, double dt) {
-    std::vector<CalibratorConfig> out(static_cast<std::size_t>(c.horizon), c.calibrator);
-    if (c.initial_radius_rate_mps > 0.0) {
-      for (int tau = 1; tau <= c.horizon; ++tau) {
-        const double q0 = c.initial_radius_rate_mps * tau * dt;
-        out[static_cast<std::size_t>(tau - 1)].cpi.initial_threshold = q0;
-        out[static_cast<std::size_t>(tau - 1)].quantile_tracker.initial_threshold = q0;
-      }
-    }
-    return out;
   }
   static double alpha_of(const CalibratorConfig& c) {
     switch (c.method) {

@@ -74,6 +74,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.nominal_restarts, 0);
   EXPECT_TRUE(std::isinf(c.mpc.radius_weight_scale_m));  // shaped penalty measured, not adopted
   EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
+  EXPECT_EQ(c.delay_learning_rate_exponent, 0.0);  // measured, not adopted
+  EXPECT_FALSE(c.filter.evasive_continuations);     // measured, not adopted
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -88,6 +90,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   // The paper's objective: every step weighs the same, no closing-speed margin.
   EXPECT_TRUE(std::isinf(p.mpc.radius_weight_scale_m));
   EXPECT_EQ(p.mpc.closing_margin_s, 0.0);
+  EXPECT_EQ(p.delay_learning_rate_exponent, 0.0);
+  EXPECT_FALSE(p.filter.evasive_continuations);
   EXPECT_NO_THROW(c.validate());
   EXPECT_NO_THROW(p.validate());
 }
@@ -119,6 +123,46 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   PlannerConfig f;
   f.filter.continuation_rule = static_cast<ContinuationRule>(5);
   EXPECT_EQ(field_of(f), "PlannerConfig::filter.continuation_rule");
+  PlannerConfig g;
+  g.delay_learning_rate_exponent = -0.5;
+  EXPECT_EQ(field_of(g), "PlannerConfig::delay_learning_rate_exponent");
+  g.delay_learning_rate_exponent = std::nan("");
+  EXPECT_EQ(field_of(g), "PlannerConfig::delay_learning_rate_exponent");
+}
+
+TEST(DelayLearningRate, LongHorizonsLearnSlowerAndTheFirstIsUntouched) {
+  PlannerConfig c;
+  c.delay_learning_rate_exponent = 1.0;
+  const std::vector<CalibratorConfig> plain = planner_calibrator_configs(PlannerConfig{}, 0.2);
+  const std::vector<CalibratorConfig> scaled = planner_calibrator_configs(c, 0.2);
+  ASSERT_EQ(scaled.size(), static_cast<std::size_t>(c.horizon));
+  ASSERT_EQ(plain.size(), scaled.size());
+  EXPECT_EQ(scaled[0].cpi.learning_rate, c.calibrator.cpi.learning_rate);  // Theorem 1's tau
+  for (int tau = 1; tau <= c.horizon; ++tau) {
+    const std::size_t i = static_cast<std::size_t>(tau - 1);
+    EXPECT_EQ(plain[i].cpi.learning_rate, c.calibrator.cpi.learning_rate) << tau;
+    EXPECT_DOUBLE_EQ(scaled[i].cpi.learning_rate, c.calibrator.cpi.learning_rate / tau) << tau;
+    EXPECT_DOUBLE_EQ(scaled[i].quantile_tracker.learning_rate,
+                     c.calibrator.quantile_tracker.learning_rate / tau);
+    EXPECT_DOUBLE_EQ(scaled[i].aci.learning_rate, c.calibrator.aci.learning_rate / tau);
+    // The prior thresholds are unchanged by it: 0.3 m/s x tau x dt.
+    EXPECT_DOUBLE_EQ(scaled[i].cpi.initial_threshold, 0.3 * tau * 0.2);
+    EXPECT_EQ(scaled[i].cpi.k_i, plain[i].cpi.k_i);
+  }
+  c.delay_learning_rate_exponent = 0.5;
+  EXPECT_DOUBLE_EQ(planner_calibrator_configs(c, 0.2)[3].cpi.learning_rate,
+                   c.calibrator.cpi.learning_rate / 2.0);
+  // The planner runs them: after the same scores, a slower long horizon has moved less.
+  PlannerConfig a = small(PlannerConfig{});
+  PlannerConfig b = small(PlannerConfig{});
+  b.delay_learning_rate_exponent = 1.0;
+  Planner pa(Unicycle{}, ConstantVelocityPredictor{}, a);
+  Planner pb(Unicycle{}, ConstantVelocityPredictor{}, b);
+  run_exact(pa, 30);
+  run_exact(pb, 30);
+  const double q0 = 0.3 * 12 * 0.2;
+  EXPECT_GT(std::abs(pa.calibrator().q_raw(12) - q0), std::abs(pb.calibrator().q_raw(12) - q0));
+  EXPECT_EQ(pa.calibrator().q_raw(1), pb.calibrator().q_raw(1));
 }
 
 // The robot starts 0.03 m inside the certificate margin of a disc on its left, goal ahead, no

@@ -303,6 +303,9 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
                                       : v == 1.0 ? ContinuationRule::kPreferred
                                                  : static_cast<ContinuationRule>(99);
        }},
+      {"delay_learning_rate_exponent", false,
+       "calibrator learning rate of horizon tau divided by tau^p (p >= 0; 0: paper)",
+       [](PlannerConfig& c, double v) { c.delay_learning_rate_exponent = v; }},
       {"filter.evasive_continuations", true,
        "evasive continuations when the braking one fails: 0 no, 1 yes",
        [](PlannerConfig& c, double v) { c.filter.evasive_continuations = v != 0.0; }},
