@@ -183,9 +183,9 @@ struct PlannerConfig {
     detail::require(deadline_s > 0.0, "PlannerConfig::deadline_s", "must be > 0 (+inf: none)");
     detail::require(std::isfinite(initial_radius_rate_mps) && initial_radius_rate_mps >= 0.0,
                     "PlannerConfig::initial_radius_rate_mps", "must be finite and >= 0");
-    detail::require(std::isfinite(delay_learning_rate_exponent) &&
-                        delay_learning_rate_exponent >= 0.0,
-                    "PlannerConfig::delay_learning_rate_exponent", "must be finite and >= 0");
+    detail::require(
+        std::isfinite(delay_learning_rate_exponent) && delay_learning_rate_exponent >= 0.0,
+        "PlannerConfig::delay_learning_rate_exponent", "must be finite and >= 0");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
                     "PlannerConfig::relevance_radius_m", "must be positive");
     detail::require(score == JointScore::kStacked || score == JointScore::kMax,

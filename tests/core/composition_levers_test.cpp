@@ -167,7 +167,7 @@ TEST(EvasiveContinuation, FirstControlThenTheTailAsTheLibraryWouldBuildIt) {
   lib.continuation(z, step_right, c);
   const int n = ContingencyConfig{}.side_step_turn_steps;
   for (int t = 1; t < kH; ++t) {
-    const double w = t <= n ? step_right.turn_rate_radps
+    const double w = t <= n       ? step_right.turn_rate_radps
                      : t <= 2 * n ? -step_right.turn_rate_radps
                                   : 0.0;
     EXPECT_DOUBLE_EQ(c.controls(1, t), w) << "t = " << t;

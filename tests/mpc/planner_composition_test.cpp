@@ -75,7 +75,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_TRUE(std::isinf(c.mpc.radius_weight_scale_m));  // shaped penalty measured, not adopted
   EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
   EXPECT_EQ(c.delay_learning_rate_exponent, 0.0);  // measured, not adopted
-  EXPECT_FALSE(c.filter.evasive_continuations);     // measured, not adopted
+  EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);

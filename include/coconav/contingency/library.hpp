@@ -378,8 +378,7 @@ class ContingencyLibrary {
       } else if (tail.kind == ContingencyKind::kBrake) {
         dyn_.stop_control(x, u);
       } else if (!ContingencyPolicy<Dynamics>::command(dyn_, tail, out.states.col(1).data(),
-                                                       out.controls.col(0).data(), x, t - 1,
-                                                       u)) {
+                                                       out.controls.col(0).data(), x, t - 1, u)) {
         return poison();
       }
       for (int i = 0; i < kNu; ++i) {
