@@ -41,6 +41,7 @@ case "$mode" in
     expect_usage_error "non-finite value" --set mpc.weights.pedestrian=inf
     expect_usage_error "non-integral integer" --set mpc.max_iterations=2.5
     expect_usage_error "rejected value" --set certifier.d_safe_m=-0.1
+    expect_usage_error "rejected delay exponent" --set delay_learning_rate_exponent=-1
     expect_usage_error "second --set bad" --set certifier.d_safe_m=0.2 --set mpc.weight.pedestrian=1
     # Other bad options print the usage after their one-line message: exit 2, message first.
     for v in -1 far; do
