@@ -29,7 +29,7 @@ using Planner = coconav::CoCoNavPlanner<coconav::Unicycle>;
 
 constexpr int kWarmupCycles = 50;
 
-enum class Variant { kComposition, kShapedPenalty, kPaper };
+enum class Variant { kComposition, kShapedPenalty, kPaper, kEvasiveContinuations };
 
 coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
                                             Variant variant = Variant::kComposition) {
@@ -39,6 +39,7 @@ coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
     cfg.mpc.radius_weight_scale_m = 0.3;
     cfg.mpc.closing_margin_s = 1.0;
   }
+  if (variant == Variant::kEvasiveContinuations) cfg.filter.evasive_continuations = true;
   cfg.horizon = horizon;
   cfg.max_pedestrians = 128;  // track capacity above the largest crowd: no overflow exceptions
   if (!default_budget) {
@@ -77,7 +78,7 @@ void run_cycles(benchmark::State& state, bool default_budget,
   for (int i = 0; i < kWarmupCycles; ++i) cycle();
 
   double iterations = 0, certified = 0, nominal = 0, contingency = 0, braking = 0, tracked = 0;
-  double no_certified = 0, exceptions = 0;
+  double no_certified = 0, exceptions = 0, continuation = 0;
   for (auto _ : state) {
     const Planner::Report& r = cycle();
     benchmark::DoNotOptimize(r.command.data());
@@ -88,6 +89,7 @@ void run_cycles(benchmark::State& state, bool default_budget,
     braking += r.mode == coconav::Mode::kBraking ? 1 : 0;
     no_certified += r.no_certified_action ? 1 : 0;
     exceptions += r.perception_exception ? 1 : 0;
+    continuation += planner.filter().decision().continuation_certified ? 1 : 0;
     tracked += r.tracked;
   }
   using benchmark::Counter;
@@ -98,6 +100,7 @@ void run_cycles(benchmark::State& state, bool default_budget,
   state.counters["braking"] = Counter(braking, Counter::kAvgIterations);
   state.counters["no_certified"] = Counter(no_certified, Counter::kAvgIterations);
   state.counters["exceptions"] = Counter(exceptions, Counter::kAvgIterations);
+  state.counters["continuation"] = Counter(continuation, Counter::kAvgIterations);
   state.counters["tracked"] = Counter(tracked, Counter::kAvgIterations);
 }
 
@@ -117,6 +120,14 @@ void BM_CycleShapedPenalty(benchmark::State& state) {
   run_cycles(state, false, Variant::kShapedPenalty);
 }
 BENCHMARK(BM_CycleShapedPenalty)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_CycleEvasiveContinuations(benchmark::State& state) {
+  run_cycles(state, false, Variant::kEvasiveContinuations);
+}
+BENCHMARK(BM_CycleEvasiveContinuations)
     ->ArgNames({"peds", "horizon"})
     ->Args({12, 12})
     ->Unit(benchmark::kMicrosecond);

@@ -597,6 +597,9 @@ class CoCoNavPlanner {
   const Certifier& certifier() const noexcept { return certifier_; }
   const ContingencyLibrary<Dynamics>& contingencies() const noexcept { return library_; }
   const Rollout& selected_rollout() const noexcept { return filter_.selected(); }
+  /// The safety filter; `filter().decision()` is the last cycle's selection in full (e.g.
+  /// FilterDecision::continuation_certified).
+  const SafetyFilter<Dynamics>& filter() const noexcept { return filter_; }
   NominalPlanner& nominal_planner() noexcept { return nominal_; }
   Predictor& predictor() noexcept { return predictor_; }
   const Dynamics& dynamics() const noexcept { return dynamics_; }
