@@ -262,16 +262,6 @@ class ContingencyLibrary {
       requests_.push_back({ContingencyKind::kTurnLeftBrake, 1.0, config_.turn_rate_radps});
       requests_.push_back({ContingencyKind::kTurnRightBrake, 1.0, -config_.turn_rate_radps});
     }
-    if (config_.include_evasive) {
-      const double w = config_.evasive_turn_rate_radps;
-      const double v = config_.side_step_speed_mps;
-      const int n = config_.side_step_turn_steps;
-      requests_.push_back({ContingencyKind::kKeepTurnLeft, 1.0, w});
-      requests_.push_back({ContingencyKind::kKeepTurnRight, 1.0, -w});
-      requests_.push_back({ContingencyKind::kSideStepLeft, 1.0, w, v, n});
-      requests_.push_back({ContingencyKind::kSideStepRight, 1.0, -w, v, n});
-      requests_.push_back({ContingencyKind::kBackOff, 1.0, 0.0});
-    }
     {
       const double w = config_.evasive_turn_rate_radps;
       const double v = config_.side_step_speed_mps;
@@ -280,6 +270,10 @@ class ContingencyLibrary {
       evasive_tails_[1] = {ContingencyKind::kKeepTurnRight, 1.0, -w};
       evasive_tails_[2] = {ContingencyKind::kSideStepLeft, 1.0, w, v, n};
       evasive_tails_[3] = {ContingencyKind::kSideStepRight, 1.0, -w, v, n};
+    }
+    if (config_.include_evasive) {
+      for (const ContingencyRequest& r : evasive_tails_) requests_.push_back(r);
+      requests_.push_back({ContingencyKind::kBackOff, 1.0, 0.0});
     }
     candidates_.resize(requests_.size());
     for (Rollout& r : candidates_) r.resize(horizon, kNx, kNu);
