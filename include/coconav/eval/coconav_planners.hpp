@@ -319,6 +319,8 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        }},
       {"contingency.include_evasive", true, "evasive contingencies: 0 no (paper), 1 yes",
        [](PlannerConfig& c, double v) { c.contingency.include_evasive = v != 0.0; }},
+      {"contingency.side_step_speed_mps", false, "least speed of the evasive side-steps, m/s",
+       [](PlannerConfig& c, double v) { c.contingency.side_step_speed_mps = v; }},
       {"desired_speed_mps", false,
        "cruise speed of the MPC reference, m/s (set on the adapter, not in PlannerConfig)",
        [](PlannerConfig&, double) {}},
