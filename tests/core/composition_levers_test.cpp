@@ -182,9 +182,11 @@ TEST(EvasiveContinuation, FirstControlThenTheTailAsTheLibraryWouldBuildIt) {
   EXPECT_FALSE(wrong.all_finite());
 }
 
-// Head-on at 1.5 m/s from 2 m ahead, as HeadOn below.
-struct HeadOnWalker : Scene {
-  HeadOnWalker() {
+// A pedestrian walking head-on at 1.5 m/s from 2 m ahead: with H_c = 1 the straight roll-out is
+// certified on its own, but wherever the robot brakes to a stop on the line, the walker arrives
+// there; no member of the paper's library has a certified continuation either.
+struct HeadOn : Scene {
+  HeadOn() {
     const int j = forecast.add(9, 0.25);
     for (int tau = 1; tau <= kH; ++tau) forecast.at(j, tau) = Vec2(2.0 - 0.3 * tau, 0.0);
   }
@@ -235,7 +237,7 @@ TEST(EvasiveContinuation, StandsInForABrakeThatIsWalkedInto) {
   EXPECT_EQ(cc2.certified, own.certified);
   EXPECT_DOUBLE_EQ(cc2.margin, own.margin);
   // A walker who blocks every continuation (head-on at the robot) still fails with it.
-  HeadOnWalker h;
+  HeadOn h;
   EXPECT_FALSE(b.certify(z, lib, cert, h.forecast, h.q.data(), h.obstacles).certified);
 }
 
@@ -349,16 +351,6 @@ TEST(Fallback, OfferedNominalReplacesAContingencyOnlyWhenCertified) {
   EXPECT_FALSE(f.decision().no_certified_action);
   EXPECT_EQ(&f.selected(), &slow);
 }
-
-// A pedestrian walking head-on at 1.5 m/s from 2 m ahead: with H_c = 1 the straight roll-out is
-// certified on its own, but wherever the robot brakes to a stop on the line, the walker arrives
-// there; no member of the paper's library has a certified continuation either.
-struct HeadOn : Scene {
-  HeadOn() {
-    const int j = forecast.add(9, 0.25);
-    for (int tau = 1; tau <= kH; ++tau) forecast.at(j, tau) = Vec2(2.0 - 0.3 * tau, 0.0);
-  }
-};
 
 TEST(ContinuationRule, PreferredFallsBackToTheCertifiersOwnVerdict) {
   HeadOn s;
