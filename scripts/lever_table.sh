@@ -29,6 +29,8 @@ levers=(
   "closing-speed margin 1 s alone|mpc.closing_margin_s=1|"
   "evasive continuations|filter.evasive_continuations=1|"
   "calibrator rate divided by tau (delay exponent 1)|delay_learning_rate_exponent=1|"
+  "per-pedestrian scales from acceleration (1 s^2/m, cap 2)|acceleration_scale_s2pm=1|"
+  "pedestrian certificate H_c = 2|certifier.pedestrian_horizon=2|"
   "brake when nothing is certified|filter.fallback=0|"
   "one restart of the MPC|nominal_restarts=1|"
   "cruise 0.6 m/s|desired_speed_mps=0.6|"

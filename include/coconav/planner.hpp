@@ -143,6 +143,19 @@ struct PlannerConfig {
   /// tau = 1 (Theorem 1's horizon) is never changed. 0: every horizon uses the configured rate
   /// (the paper).
   double delay_learning_rate_exponent = 0.0;
+  /// Per-pedestrian scales from motion, c in s^2/m, >= 0: each relevant track's calibrated
+  /// radius is q^tau * sigma_j with sigma_j = s_j min(acceleration_scale_max, 1 + c |a_j|),
+  /// |a_j| its recent acceleration (m/s^2, from its last four positions; 0 with fewer than
+  /// three) and s_j the predictor's own Forecast::scale (1 unless the predictor sets it). The
+  /// calibrators then score d_j / sigma_j, so the joint event and Theorem 1 are the same, with
+  /// the radius moved from the walkers that keep their velocity to those that change it
+  /// (docs/scoring.md, "Per-pedestrian scales"). 0 (default): sigma_j = s_j (the paper, where
+  /// every scale is 1). A measured option, not in the composition (docs/results.md).
+  double acceleration_scale_s2pm = 0.0;
+  /// Largest motion factor min(max, 1 + c |a_j|) of acceleration_scale_s2pm, >= 1
+  /// (+inf: no cap). A walker who turns or stops changes velocity by metres per second within
+  /// half a second; without a cap its set alone would block the robot's way.
+  double acceleration_scale_max = 2.0;
   /// Joint score of Eq. (compact_joint_score). kMax (per-pedestrian balls) gives the same joint
   /// event and Theorem 1 as the paper's kStacked, with radii that do not grow with the number
   /// of tracked pedestrians (docs/scoring.md).
@@ -186,6 +199,10 @@ struct PlannerConfig {
     detail::require(
         std::isfinite(delay_learning_rate_exponent) && delay_learning_rate_exponent >= 0.0,
         "PlannerConfig::delay_learning_rate_exponent", "must be finite and >= 0");
+    detail::require(std::isfinite(acceleration_scale_s2pm) && acceleration_scale_s2pm >= 0.0,
+                    "PlannerConfig::acceleration_scale_s2pm", "must be finite and >= 0");
+    detail::require(acceleration_scale_max >= 1.0, "PlannerConfig::acceleration_scale_max",
+                    "must be >= 1 (+inf: no cap)");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
                     "PlannerConfig::relevance_radius_m", "must be positive");
     detail::require(score == JointScore::kStacked || score == JointScore::kMax,
@@ -651,6 +668,29 @@ class CoCoNavPlanner {
                                               : std::numeric_limits<double>::infinity();
   }
 
+  /// min(acceleration_scale_max, 1 + c |a_i|) for track i (history index); 1 when c = 0.
+  double motion_scale(int i) const noexcept {
+    if (!(config_.acceleration_scale_s2pm > 0.0)) return 1.0;
+    return std::min(config_.acceleration_scale_max,
+                    1.0 + config_.acceleration_scale_s2pm * recent_acceleration(i));
+  }
+
+  /// |a| of track i (history index), m/s^2: the mean of its last two velocity changes (its
+  /// last four positions), one change with three positions, 0 with fewer or when the
+  /// acceleration scale is off.
+  double recent_acceleration(int i) const noexcept {
+    if (!(config_.acceleration_scale_s2pm > 0.0)) return 0.0;
+    const int n = history_.length(i);
+    if (n < 3) return 0.0;
+    const double dt = dynamics_.dt();
+    const auto change = [&](int lag) {
+      const Vec2 a = history_.position(i, lag) - 2.0 * history_.position(i, lag + 1) +
+                     history_.position(i, lag + 2);
+      return a.norm() / (dt * dt);
+    };
+    return n >= 4 ? 0.5 * (change(0) + change(1)) : change(0);
+  }
+
   /// Runs the user's predictor on every track, catching everything, then keeps the forecasts
   /// of the safety-relevant tracks (J_k: within relevance_radius_m of the robot). Fails when a
   /// relevant track has no forecast or a non-finite one.
@@ -696,6 +736,12 @@ class CoCoNavPlanner {
         }
         forecast_.at(dst, tau) = y;
       }
+      const double sigma = raw_forecast_.scale(src) * motion_scale(i);
+      if (!(std::isfinite(sigma) && sigma > 0.0)) {
+        f.predictor_failed = true;
+        return false;
+      }
+      forecast_.set_scale(dst, sigma);
     }
     return true;
   }

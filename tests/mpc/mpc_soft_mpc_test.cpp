@@ -149,6 +149,49 @@ TEST(SoftMpcObjective, ClosingMarginAndRadiusNormalisationShapeTheRows) {
   EXPECT_NEAR(wp, m + 0.5 - (1.1 - 0.6 - 0.4), 1e-12);
 }
 
+// Forecast::scale: pedestrian j is penalised around a radius q^tau sigma_j (capped at q_cap_m);
+// a scale that is not a positive finite number is rejected like a NaN forecast point.
+TEST(SoftMpcObjective, PedestrianScaleMultipliesItsRadius) {
+  SoftMpcConfig cfg;
+  cfg.horizon = 2;
+  cfg.q_cap_m = 1.0;
+  const Unicycle uni;
+  SoftMpcObjective<Unicycle> obj(uni, cfg);
+  Forecast f(2, 2);
+  const int a = f.add(1, 0.25), b = f.add(2, 0.25);
+  f.at(a, 1) = Vec2(1.2, 0.0);
+  f.at(a, 2) = Vec2(1.1, 0.0);
+  f.at(b, 1) = Vec2(0.0, 1.3);
+  f.at(b, 2) = Vec2(0.0, 1.4);
+  f.set_scale(a, 2.0);
+  const double q[2] = {0.1, 0.7};  // 2 * 0.7 = 1.4 is capped at q_cap_m = 1
+  const double x0[5] = {0, 0, 0, 0, 0};
+  ASSERT_EQ(obj.set_problem(x0, MpcReference{}, f, q, StaticObstacles{}, nullptr),
+            MpcStatus::kConverged);
+  const double u[4] = {0.0, 0.0, 0.0, 0.0};
+  std::vector<double> r(obj.num_residuals());
+  ASSERT_TRUE(obj.evaluate(u, r.data(), nullptr));
+  const double s = cfg.penalty_softness_m, m = cfg.margin_target_m(), w = cfg.weights.pedestrian;
+  const auto psi = [&](double d) {
+    const double sp = s * std::log1p(std::exp((m - d) / s));
+    return w * sp * sp;
+  };
+  const double qa[2] = {0.2, 1.0};
+  for (int tau = 1; tau <= 2; ++tau) {
+    const double d_a = f.at(a, tau).norm() - 0.6 - qa[tau - 1];
+    const double d_b = f.at(b, tau).norm() - 0.6 - q[tau - 1];
+    const double row = r[obj.term_offset(MpcTerm::kPedestrians) + tau - 1];
+    const double want = psi(d_a) + psi(d_b);
+    EXPECT_NEAR(row * row, want, 1e-9 * want) << tau;
+  }
+  for (const double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    f.set_scale(a, bad);
+    EXPECT_EQ(obj.set_problem(x0, MpcReference{}, f, q, StaticObstacles{}, nullptr),
+              MpcStatus::kNonFiniteInput)
+        << bad;
+  }
+}
+
 TEST(SoftMpcObjective, PenaltyRowSquaredIsTheSumOfPsi) {
   // Two pedestrians at the same tau: row^2 must equal psi(d_1) + psi(d_2) with
   // psi(d) = w (s softplus((m - d)/s))^2.

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -76,6 +77,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
   EXPECT_EQ(c.delay_learning_rate_exponent, 0.0);  // measured, not adopted
   EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
+  EXPECT_EQ(c.acceleration_scale_s2pm, 0.0);       // measured, not adopted
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -92,6 +94,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(p.mpc.closing_margin_s, 0.0);
   EXPECT_EQ(p.delay_learning_rate_exponent, 0.0);
   EXPECT_FALSE(p.filter.evasive_continuations);
+  EXPECT_EQ(p.acceleration_scale_s2pm, 0.0);
   EXPECT_NO_THROW(c.validate());
   EXPECT_NO_THROW(p.validate());
 }
@@ -128,6 +131,81 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   EXPECT_EQ(field_of(g), "PlannerConfig::delay_learning_rate_exponent");
   g.delay_learning_rate_exponent = std::nan("");
   EXPECT_EQ(field_of(g), "PlannerConfig::delay_learning_rate_exponent");
+  PlannerConfig h;
+  h.acceleration_scale_s2pm = -1.0;
+  EXPECT_EQ(field_of(h), "PlannerConfig::acceleration_scale_s2pm");
+  h.acceleration_scale_s2pm = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(h), "PlannerConfig::acceleration_scale_s2pm");
+  h.acceleration_scale_s2pm = 1.0;
+  h.acceleration_scale_max = 0.5;
+  EXPECT_EQ(field_of(h), "PlannerConfig::acceleration_scale_max");
+  h.acceleration_scale_max = std::nan("");
+  EXPECT_EQ(field_of(h), "PlannerConfig::acceleration_scale_max");
+  h.acceleration_scale_max = std::numeric_limits<double>::infinity();  // no cap
+  EXPECT_NO_THROW(h.validate());
+}
+
+// Constant velocity wrapped so that it reports its own scale for every track.
+struct ScaledCv {
+  ConstantVelocityPredictor cv;
+  double scale = 1.0;
+  bool operator()(const TrackHistory& tracks, Forecast& out) {
+    if (!cv(tracks, out)) return false;
+    for (int j = 0; j < out.size(); ++j) out.set_scale(j, scale);
+    return true;
+  }
+};
+
+// Three walkers near the robot: 7 at constant velocity, 8 accelerating at 0.5 m/s^2 and 9 at
+// 3 m/s^2 (x = x0 + a t^2 / 2). With c = 1 s^2/m and the default cap 2, the planner's scales are
+// 1, 1.5 and 2 once four positions are stored; with c = 0 they are 1; a predictor's own scale
+// multiplies them, and a predictor's non-finite scale is a predictor failure.
+TEST(MotionScale, PlannerScalesEachTrackByItsAcceleration) {
+  const auto run = [](PlannerConfig c, double predictor_scale, std::vector<double>* scales) {
+    ScaledCv pred;
+    pred.scale = predictor_scale;
+    CoCoNavPlanner<Unicycle, ScaledCv> planner(Unicycle(UnicycleConfig{}), pred, small(c));
+    CoCoNavPlanner<Unicycle, ScaledCv>::Input in;
+    in.reference.goal = Vec2(8.0, 0.0);
+    in.reference.desired_speed_mps = 0.0;
+    in.state.setZero();
+    std::int64_t failed = 0;
+    for (int k = 0; k < 6; ++k) {
+      const double t = 0.2 * k;
+      const std::vector<PedestrianObservation> peds = {{7, Vec2(2.0 + 0.5 * t, 2.0), 0.25},
+                                                       {8, Vec2(2.0 + 0.25 * t * t, -2.0), 0.25},
+                                                       {9, Vec2(-2.0 + 1.5 * t * t, 3.0), 0.25}};
+      in.time_s = t;
+      in.pedestrians = &peds;
+      planner.step(in);
+      failed = planner.faults().predictor_failed;
+    }
+    scales->clear();
+    for (TrackId id : {7, 8, 9}) {
+      const int j = planner.forecast().find(id);
+      scales->push_back(j >= 0 ? planner.forecast().scale(j) : -1.0);
+    }
+    return failed;
+  };
+  PlannerConfig c;
+  c.acceleration_scale_s2pm = 1.0;
+  std::vector<double> s;
+  EXPECT_EQ(run(c, 1.0, &s), 0);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_NEAR(s[0], 1.0, 1e-9);
+  EXPECT_NEAR(s[1], 1.5, 1e-9);
+  EXPECT_EQ(s[2], 2.0);  // 1 + 3 capped at acceleration_scale_max
+  run(c, 3.0, &s);
+  EXPECT_NEAR(s[1], 4.5, 1e-9);
+  c.acceleration_scale_max = std::numeric_limits<double>::infinity();
+  run(c, 1.0, &s);
+  EXPECT_NEAR(s[2], 4.0, 1e-9);
+  PlannerConfig off;
+  run(off, 1.0, &s);
+  EXPECT_EQ(s[0], 1.0);
+  EXPECT_EQ(s[1], 1.0);
+  EXPECT_EQ(s[2], 1.0);
+  EXPECT_GT(run(c, std::nan(""), &s), 0);
 }
 
 TEST(DelayLearningRate, LongHorizonsLearnSlowerAndTheFirstIsUntouched) {

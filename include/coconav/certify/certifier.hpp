@@ -170,9 +170,10 @@ class Certifier {
       const int peds = tau <= ped_h ? forecast.size() : 0;
       for (int j = 0; j < peds; ++j) {
         const Vec2& y = forecast.at(j, tau);
-        const double offset = pedestrian_offset(forecast.radius(j), q);
+        const double qj = q * forecast.scale(j);
+        const double offset = pedestrian_offset(forecast.radius(j), qj);
         if (cannot_beat(p, y, offset, best)) continue;
-        consider(pedestrian_residual(p, y, forecast.radius(j), q), Binding::kPedestrian, tau, j);
+        consider(pedestrian_residual(p, y, forecast.radius(j), qj), Binding::kPedestrian, tau, j);
       }
       for (std::size_t o = 0; o < obstacles.discs.size(); ++o) {
         const DiscObstacle& d = obstacles.discs[o];
@@ -220,10 +221,11 @@ class Certifier {
       const int peds = tau <= ped_h ? forecast.size() : 0;
       for (int j = 0; j < peds; ++j) {
         const Vec2& y = forecast.at(j, tau);
-        const int clear = clear_decision(p, y, pedestrian_offset(forecast.radius(j), q));
+        const double qj = q * forecast.scale(j);
+        const int clear = clear_decision(p, y, pedestrian_offset(forecast.radius(j), qj));
         if (clear > 0) continue;
         if (clear < 0) return false;
-        if (!(pedestrian_residual(p, y, forecast.radius(j), q) >= 0.0)) return false;
+        if (!(pedestrian_residual(p, y, forecast.radius(j), qj) >= 0.0)) return false;
       }
       for (const DiscObstacle& d : obstacles.discs) {
         const double offset = d.radius_m + config_.robot_radius_m + config_.obstacle_margin_m;
@@ -250,7 +252,7 @@ class Certifier {
         tau >= static_cast<int>(z.positions.size()))
       return std::numeric_limits<double>::quiet_NaN();
     return pedestrian_residual(z.positions[static_cast<std::size_t>(tau)], forecast.at(j, tau),
-                               forecast.radius(j), q_eff[tau - 1]);
+                               forecast.radius(j), q_eff[tau - 1] * forecast.scale(j));
   }
 
   /// c_j(p, y) - q - d_safe - eps: the pedestrian residual at one point, metres.
@@ -341,6 +343,8 @@ class Certifier {
     for (int j = 0; j < forecast.size(); ++j) {
       const double r = forecast.radius(j);
       if (!(r >= 0.0 && r <= kMaxCoordinateM)) return false;
+      const double sigma = forecast.scale(j);
+      if (!(sigma > 0.0 && sigma <= kMaxCoordinateM)) return false;
       for (int tau = 1; tau <= horizon; ++tau)
         if (!bounded(forecast.at(j, tau))) return false;
     }

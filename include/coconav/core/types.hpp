@@ -45,6 +45,7 @@ class Forecast {
     detail::require(max_tracks >= 0, "Forecast::max_tracks", "must be non-negative");
     ids_.assign(static_cast<std::size_t>(max_tracks), 0);
     radii_.assign(static_cast<std::size_t>(max_tracks), 0.0);
+    scales_.assign(static_cast<std::size_t>(max_tracks), 1.0);
     points_.assign(static_cast<std::size_t>(max_tracks) * static_cast<std::size_t>(horizon),
                    Vec2::Zero());
   }
@@ -64,12 +65,21 @@ class Forecast {
     const int j = size_++;
     ids_[static_cast<std::size_t>(j)] = id;
     radii_[static_cast<std::size_t>(j)] = radius_m;
+    scales_[static_cast<std::size_t>(j)] = 1.0;
     for (int tau = 1; tau <= horizon_; ++tau) at(j, tau).setZero();
     return j;
   }
 
   TrackId id(int j) const noexcept { return ids_[static_cast<std::size_t>(j)]; }
   double radius(int j) const noexcept { return radii_[static_cast<std::size_t>(j)]; }
+
+  /// Relative uncertainty scale sigma_j of track j (dimensionless, > 0; 1 after `add()`).
+  /// The calibrated set of track j at horizon tau is the ball of radius q^tau * sigma_j around
+  /// its forecast: the forecast archive scores the normalised errors d_j / sigma_j, and the
+  /// certifier and the MPC use q^tau * sigma_j (docs/scoring.md, "Per-pedestrian scales").
+  /// With every scale 1 (the default) nothing changes.
+  double scale(int j) const noexcept { return scales_[static_cast<std::size_t>(j)]; }
+  void set_scale(int j, double sigma) noexcept { scales_[static_cast<std::size_t>(j)] = sigma; }
 
   /// Forecast position of track j, `tau` steps ahead (1-based, as in the paper).
   Vec2& at(int j, int tau) noexcept { return points_[index(j, tau)]; }
@@ -93,6 +103,7 @@ class Forecast {
   int size_ = 0;
   std::vector<TrackId> ids_;
   std::vector<double> radii_;
+  std::vector<double> scales_;
   std::vector<Vec2> points_;
 };
 

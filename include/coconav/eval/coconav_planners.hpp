@@ -317,6 +317,11 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
                              : v == 1.0 ? FallbackRule::kLeastViolating
                                         : static_cast<FallbackRule>(99);
        }},
+      {"acceleration_scale_s2pm", false,
+       "per-pedestrian scale sigma = 1 + c |a| of the calibrated radius, c in s^2/m (0: off)",
+       [](PlannerConfig& c, double v) { c.acceleration_scale_s2pm = v; }},
+      {"acceleration_scale_max", false, "largest motion factor of that scale, >= 1",
+       [](PlannerConfig& c, double v) { c.acceleration_scale_max = v; }},
       {"contingency.include_evasive", true, "evasive contingencies: 0 no (paper), 1 yes",
        [](PlannerConfig& c, double v) { c.contingency.include_evasive = v != 0.0; }},
       {"contingency.side_step_speed_mps", false, "least speed of the evasive side-steps, m/s",

@@ -294,6 +294,7 @@ class SoftMpcObjective {
     ped_index_.assign(static_cast<std::size_t>(config.max_pedestrians), 0);
     ped_dist_.assign(static_cast<std::size_t>(config.max_pedestrians), 0.0);
     ped_radius_.assign(static_cast<std::size_t>(config.max_pedestrians), 0.0);
+    ped_scale_.assign(static_cast<std::size_t>(config.max_pedestrians), 1.0);
     ped_pos_.assign(static_cast<std::size_t>(config.max_pedestrians) * static_cast<std::size_t>(h),
                     Vec2::Zero());
     discs_.assign(static_cast<std::size_t>(config.max_discs), DiscObstacle{});
@@ -373,6 +374,8 @@ class SoftMpcObjective {
     }
     for (int j = 0; j < forecast.size(); ++j) {
       if (!std::isfinite(forecast.radius(j))) return MpcStatus::kNonFiniteInput;
+      if (!(std::isfinite(forecast.scale(j)) && forecast.scale(j) > 0.0))
+        return MpcStatus::kNonFiniteInput;
       for (int tau = 1; tau <= h; ++tau)
         if (!forecast.at(j, tau).allFinite()) return MpcStatus::kNonFiniteInput;
     }
@@ -425,6 +428,7 @@ class SoftMpcObjective {
     for (int i = 0; i < num_peds_; ++i) {
       const int j = ped_index_[static_cast<std::size_t>(i)];
       ped_radius_[static_cast<std::size_t>(i)] = forecast.radius(j);
+      ped_scale_[static_cast<std::size_t>(i)] = forecast.scale(j);
       for (int tau = 1; tau <= h; ++tau) ped(i, tau) = forecast.at(j, tau);
       double extra = 0.0;
       if (config_.closing_margin_s > 0.0 && h >= 2) {
@@ -527,7 +531,7 @@ class SoftMpcObjective {
                             (1.0 + std::max(q, 0.0) / config_.radius_weight_scale_m);
       for (int i = 0; i < num_peds_; ++i) {
         const Vec2 e = p - ped(i, tau);
-        add_penalty(ped_sum, e, rr + ped_radius_[static_cast<std::size_t>(i)] + q,
+        add_penalty(ped_sum, e, rr + ped_radius_[static_cast<std::size_t>(i)] + ped_q(q, i),
                     m_ped + ped_extra_[static_cast<std::size_t>(i)], sw_ped);
       }
       for (int i = 0; i < num_discs_; ++i) {
@@ -554,8 +558,8 @@ class SoftMpcObjective {
       const Vec2 p = pos(tau);
       const double q = q_pen_[static_cast<std::size_t>(tau - 1)];
       for (int i = 0; i < num_peds_; ++i) {
-        const double d =
-            (p - ped(i, tau)).norm() - (rr + ped_radius_[static_cast<std::size_t>(i)]) - q;
+        const double d = (p - ped(i, tau)).norm() -
+                         (rr + ped_radius_[static_cast<std::size_t>(i)]) - ped_q(q, i);
         wp = std::max(wp, config_.margin_target_m() + ped_extra_[static_cast<std::size_t>(i)] - d);
       }
       for (int i = 0; i < num_discs_; ++i) {
@@ -723,6 +727,13 @@ class SoftMpcObjective {
   std::vector<int> ped_index_;
   std::vector<double> ped_dist_;
   std::vector<double> ped_radius_;
+  std::vector<double> ped_scale_;  // Forecast::scale of each penalised pedestrian
+  // Radius of penalised pedestrian i at a step whose capped threshold is q: q * sigma_i, capped
+  // at q_cap_m again (a scale > 1 must not lift it above the cap); exactly q when sigma_i = 1.
+  double ped_q(double q, int i) const noexcept {
+    const double sigma = ped_scale_[static_cast<std::size_t>(i)];
+    return sigma == 1.0 ? q : std::min(q * sigma, config_.q_cap_m);
+  }
   std::vector<Vec2> ped_pos_;
   std::vector<DiscObstacle> discs_;
   std::vector<SegmentObstacle> segments_;

@@ -84,6 +84,7 @@ class ForecastArchive {
     }
     report_.per_tau.assign(static_cast<std::size_t>(h), HorizonScore{});
     errors_.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(config_.max_tracks), 0.0);
+    normalized_.assign(static_cast<std::size_t>(config_.max_tracks), 0.0);
     error_count_.assign(static_cast<std::size_t>(h), 0);
   }
 
@@ -126,12 +127,16 @@ class ForecastArchive {
           if (tau == 1 && within(f.at(j, 1), s->robot_position, radius)) ++r.missing_relevant;
           continue;
         }
-        err[h.matched++] = individual_error(tracks.position(i, 0), f.at(j, tau));
+        const double e = individual_error(tracks.position(i, 0), f.at(j, tau));
+        normalized_[static_cast<std::size_t>(h.matched)] = e / f.scale(j);
+        err[h.matched++] = e;
       }
       error_count_[static_cast<std::size_t>(tau - 1)] = h.matched;
       if (h.matched > 0) {
         h.available = true;
-        h.score = joint_score(err, h.matched, config_.score);
+        // Scores of the normalised errors d_j / sigma_j (Forecast::scale; exactly d_j when
+        // every scale is 1), so that s <= q means d_j <= q sigma_j for every matched track.
+        h.score = joint_score(normalized_.data(), h.matched, config_.score);
       }
       if (tau == 1) {
         r.one_step_issued = true;
@@ -173,6 +178,7 @@ class ForecastArchive {
       for (int tau = 1; tau <= config_.horizon; ++tau) {
         if (!forecast.at(j, tau).allFinite()) return false;
       }
+      if (!(std::isfinite(forecast.scale(j)) && forecast.scale(j) > 0.0)) return false;
     }
 
     Slot& s = slots_[slot_index(k)];
@@ -184,6 +190,7 @@ class ForecastArchive {
     s.forecast.clear();
     for (int j = 0; j < forecast.size(); ++j) {
       const int d = s.forecast.add(forecast.id(j), forecast.radius(j));
+      s.forecast.set_scale(d, forecast.scale(j));
       for (int tau = 1; tau <= config_.horizon; ++tau) s.forecast.at(d, tau) = forecast.at(j, tau);
     }
     has_issued_ = true;
@@ -262,6 +269,7 @@ class ForecastArchive {
   std::vector<Slot> slots_;
   ArchiveReport report_;
   std::vector<double> errors_;
+  std::vector<double> normalized_;  // d_j / sigma_j of one horizon (scratch of evaluate())
   std::vector<int> error_count_;
   bool has_issued_ = false;
   bool has_evaluated_ = false;
