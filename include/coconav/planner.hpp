@@ -149,9 +149,10 @@ struct PlannerConfig {
   /// three) and s_j the predictor's own Forecast::scale (1 unless the predictor sets it). The
   /// calibrators then score d_j / sigma_j, so the joint event and Theorem 1 are the same, with
   /// the radius moved from the walkers that keep their velocity to those that change it
-  /// (docs/scoring.md, "Per-pedestrian scales"). 0 (default): sigma_j = s_j (the paper, where
-  /// every scale is 1). A measured option, not in the composition (docs/results.md).
-  double acceleration_scale_s2pm = 0.0;
+  /// (docs/scoring.md, "Per-pedestrian scales"). 1 in the composition: on 150 seeds per flow not
+  /// used for choosing, fewer collisions at equal success (docs/results.md, "Per-pedestrian
+  /// scales"). 0: sigma_j = s_j (the paper, where every scale is 1).
+  double acceleration_scale_s2pm = 1.0;
   /// Largest motion factor min(max, 1 + c |a_j|) of acceleration_scale_s2pm, >= 1
   /// (+inf: no cap). A walker who turns or stops changes velocity by metres per second within
   /// half a second; without a cap its set alone would block the robot's way.
@@ -260,7 +261,7 @@ inline std::vector<CalibratorConfig> planner_calibrator_configs(const PlannerCon
 
 /// The paper's Algorithm 1 (`coconav-paper`): stacked joint score, feedback against q^raw,
 /// pedestrians certified at every tau, the paper's library, Z_br when nothing is certified, one
-/// solve per cycle. Everything else as PlannerConfig's defaults.
+/// solve per cycle, no per-pedestrian scales. Everything else as PlannerConfig's defaults.
 inline PlannerConfig paper_planner_config() {
   PlannerConfig c;
   c.score = JointScore::kStacked;
@@ -270,6 +271,7 @@ inline PlannerConfig paper_planner_config() {
   c.mpc = SoftMpcConfig{};  // the paper's objective: no radius normalisation, no closing margin
   c.filter = SafetyFilterConfig{};
   c.nominal_restarts = 0;
+  c.acceleration_scale_s2pm = 0.0;  // every pedestrian scale 1
   return c;
 }
 

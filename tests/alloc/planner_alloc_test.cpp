@@ -136,17 +136,17 @@ class Crowd {
 };
 
 // `evasive`: the measured option SafetyFilterConfig::evasive_continuations on top of the
-// defaults (its continuations reuse the filter's scratch roll-out). `scaled`: the measured
-// option PlannerConfig::acceleration_scale_s2pm (per-pedestrian scales in the forecast).
-int run(bool evasive, bool scaled = false) {
+// defaults (its continuations reuse the filter's scratch roll-out). `unscaled`: the defaults
+// without per-pedestrian scales (PlannerConfig::acceleration_scale_s2pm = 0, the paper's).
+int run(bool evasive, bool unscaled = false) {
   using Planner = CoCoNavPlanner<Unicycle>;
   g_backtrace = std::getenv("COCONAV_ALLOC_BACKTRACE") != nullptr;
   const Unicycle robot;
   PlannerConfig cfg;  // defaults: H = 12, 64 tracks, 150 us MPC budget, 50 ms deadline
   cfg.filter.evasive_continuations = evasive;
-  cfg.acceleration_scale_s2pm = scaled ? 1.0 : 0.0;
+  if (unscaled) cfg.acceleration_scale_s2pm = 0.0;
   std::printf("%s%s\n", evasive ? "defaults + evasive continuations" : "defaults",
-              scaled ? " + acceleration scales" : "");
+              unscaled ? " without pedestrian scales" : "");
   Planner planner(robot, ConstantVelocityPredictor{}, cfg);
   Crowd crowd(40);
   std::vector<PedestrianObservation> seen;

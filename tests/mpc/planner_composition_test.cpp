@@ -77,7 +77,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
   EXPECT_EQ(c.delay_learning_rate_exponent, 0.0);  // measured, not adopted
   EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
-  EXPECT_EQ(c.acceleration_scale_s2pm, 0.0);       // measured, not adopted
+  EXPECT_EQ(c.acceleration_scale_s2pm, 1.0);       // per-pedestrian scales
+  EXPECT_EQ(c.acceleration_scale_max, 2.0);
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -201,6 +202,7 @@ TEST(MotionScale, PlannerScalesEachTrackByItsAcceleration) {
   run(c, 1.0, &s);
   EXPECT_NEAR(s[2], 4.0, 1e-9);
   PlannerConfig off;
+  off.acceleration_scale_s2pm = 0.0;
   run(off, 1.0, &s);
   EXPECT_EQ(s[0], 1.0);
   EXPECT_EQ(s[1], 1.0);
