@@ -29,7 +29,7 @@ levers=(
   "closing-speed margin 1 s alone|mpc.closing_margin_s=1|"
   "evasive continuations|filter.evasive_continuations=1|"
   "calibrator rate divided by tau (delay exponent 1)|delay_learning_rate_exponent=1|"
-  "per-pedestrian scales from acceleration (1 s^2/m, cap 2)|acceleration_scale_s2pm=1|"
+  "no per-pedestrian scales (every scale 1)|acceleration_scale_s2pm=0|"
   "pedestrian certificate H_c = 2|certifier.pedestrian_horizon=2|"
   "brake when nothing is certified|filter.fallback=0|"
   "one restart of the MPC|nominal_restarts=1|"
