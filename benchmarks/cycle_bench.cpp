@@ -7,8 +7,9 @@
 // timings measure the work, not the budget; BM_CycleDefaultBudget keeps the shipped defaults
 // (150 us soft budget, 50 ms deadline). BM_CycleShapedPenalty is BM_Cycle with the MPC's
 // shaped pedestrian penalty (radius normalisation 0.3 m, closing-speed margin 1 s) and
-// BM_CyclePaper with the paper's Algorithm 1 (paper_planner_config()), both at 12 pedestrians and
-// H = 12, so that one run gives the cost ratios of those choices. Each iteration advances the scene
+// BM_CyclePaper with the paper's Algorithm 1 (paper_planner_config()), BM_CycleUnscaled the
+// composition with every pedestrian scale 1, all at 12 pedestrians and H = 12, so that one run
+// gives the cost ratios of those choices. Each iteration advances the scene
 // by one step (its cost, BM_SceneAdvance, is below 0.5 % of a cycle) and executes the planner's
 // command.
 
@@ -29,7 +30,7 @@ using Planner = coconav::CoCoNavPlanner<coconav::Unicycle>;
 
 constexpr int kWarmupCycles = 50;
 
-enum class Variant { kComposition, kShapedPenalty, kPaper, kEvasiveContinuations };
+enum class Variant { kComposition, kShapedPenalty, kPaper, kEvasiveContinuations, kUnscaled };
 
 coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
                                             Variant variant = Variant::kComposition) {
@@ -40,6 +41,7 @@ coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
     cfg.mpc.closing_margin_s = 1.0;
   }
   if (variant == Variant::kEvasiveContinuations) cfg.filter.evasive_continuations = true;
+  if (variant == Variant::kUnscaled) cfg.acceleration_scale_s2pm = 0.0;  // every scale 1
   cfg.horizon = horizon;
   cfg.max_pedestrians = 128;  // track capacity above the largest crowd: no overflow exceptions
   if (!default_budget) {
@@ -128,6 +130,13 @@ void BM_CycleEvasiveContinuations(benchmark::State& state) {
   run_cycles(state, false, Variant::kEvasiveContinuations);
 }
 BENCHMARK(BM_CycleEvasiveContinuations)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
+    ->Unit(benchmark::kMicrosecond);
+
+// The composition without per-pedestrian scales (as before they were adopted).
+void BM_CycleUnscaled(benchmark::State& state) { run_cycles(state, false, Variant::kUnscaled); }
+BENCHMARK(BM_CycleUnscaled)
     ->ArgNames({"peds", "horizon"})
     ->Args({12, 12})
     ->Unit(benchmark::kMicrosecond);
