@@ -678,10 +678,8 @@ class CoCoNavPlanner {
   }
 
   /// |a| of track i (history index), m/s^2: the mean of its last two velocity changes (its
-  /// last four positions), one change with three positions, 0 with fewer or when the
-  /// acceleration scale is off.
+  /// last four positions), one change with three positions, 0 with fewer.
   double recent_acceleration(int i) const noexcept {
-    if (!(config_.acceleration_scale_s2pm > 0.0)) return 0.0;
     const int n = history_.length(i);
     if (n < 3) return 0.0;
     const double dt = dynamics_.dt();
