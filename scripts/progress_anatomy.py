@@ -1,0 +1,114 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: MIT
+"""Where an episode's time goes: progress along the start-goal line over time.
+
+Reads the per-episode traces of `coconav_crowdnav --figures DIR` (files <stem>_steps.csv and
+<stem>_meta.json) and prints, per directory, method and flow, over the episodes found:
+  t25 / t50 / t75   median time (s) at which the robot first covered 25 / 50 / 75 % of the
+                    straight-line start-goal distance (progress = 1 - |goal - p| / |goal - start|);
+                    an episode that never got there counts as the time limit (reported as ">T"
+                    when more than half never did)
+  t25->end          median time from t25 to the end of the successful episodes
+  away              share of the path length driven while the distance to the goal grew
+  SR                share of the episodes that arrived
+Standard library only, so it runs with any Python 3.
+
+Usage: scripts/progress_anatomy.py DIR [DIR ...]
+"""
+
+import csv
+import glob
+import json
+import math
+import os
+import statistics
+import sys
+
+
+def episode_rows(meta_path):
+    stem = meta_path[: -len("_meta.json")]
+    with open(meta_path) as f:
+        meta = json.load(f)
+    ep = meta["episode"]
+    with open(stem + "_steps.csv") as f:
+        steps = list(csv.DictReader(f))
+    return ep, steps
+
+
+def anatomy(ep, steps):
+    gx, gy = ep["goal"]
+    sx, sy = ep["start"]
+    length = math.hypot(gx - sx, gy - sy)
+    first = {0.25: None, 0.5: None, 0.75: None}
+    away = 0.0
+    total = 0.0
+    prev = None
+    for r in steps:
+        x, y, t = float(r["x"]), float(r["y"]), float(r["t"])
+        dist = math.hypot(gx - x, gy - y)
+        prog = 1.0 - dist / length
+        for f in first:
+            if first[f] is None and prog >= f:
+                first[f] = t
+        if prev is not None:
+            seg = math.hypot(x - prev[0], y - prev[1])
+            total += seg
+            if dist > prev[2]:
+                away += seg
+        prev = (x, y, dist)
+    return first, away, total
+
+
+def median_or_limit(values, limit):
+    reached = [v for v in values if v is not None]
+    if len(reached) * 2 <= len(values):
+        return f">{limit:.0f}"
+    padded = [v if v is not None else limit for v in values]
+    return f"{statistics.median(padded):.0f}"
+
+
+def main(dirs):
+    groups = {}
+    for d in dirs:
+        for meta_path in sorted(glob.glob(os.path.join(d, "*_meta.json"))):
+            ep, steps = episode_rows(meta_path)
+            if not steps:
+                continue
+            key = (d, ep["method"], ep["scenario"], ep["peds"])
+            groups.setdefault(key, []).append((ep, steps))
+    if not groups:
+        print(f"no traces (*_meta.json) under {' '.join(dirs)}", file=sys.stderr)
+        return 2
+    print("| traces | method | flow | peds | episodes | SR | t25 (s) | t50 (s) | t75 (s) "
+          "| t25->end, arrivals (s) | away |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (d, method, scenario, peds), eps in sorted(groups.items()):
+        t = {0.25: [], 0.5: [], 0.75: []}
+        tail = []
+        away = total = 0.0
+        arrived = 0
+        limit = 0.0
+        for ep, steps in eps:
+            first, a, tot = anatomy(ep, steps)
+            limit = max(limit, float(ep["time_s"]))
+            for f in t:
+                t[f].append(first[f])
+            away += a
+            total += tot
+            if ep["success"]:
+                arrived += 1
+                if first[0.25] is not None:
+                    tail.append(float(ep["time_s"]) - first[0.25])
+        tail_s = f"{statistics.median(tail):.0f}" if tail else "-"
+        away_s = f"{100 * away / total:.0f}%" if total > 0 else "-"
+        print(f"| {os.path.basename(os.path.normpath(d))} | {method} | {scenario} | {peds} | {len(eps)} | {100 * arrived / len(eps):.0f}% "
+              f"| {median_or_limit(t[0.25], limit)} | {median_or_limit(t[0.5], limit)} "
+              f"| {median_or_limit(t[0.75], limit)} | {tail_s} | {away_s} |")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
+        print(__doc__.strip().splitlines()[-1], file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1:]))
