@@ -157,6 +157,15 @@ struct PlannerConfig {
   /// (+inf: no cap). A walker who turns or stops changes velocity by metres per second within
   /// half a second; without a cap its set alone would block the robot's way.
   double acceleration_scale_max = 2.0;
+  /// Per-pedestrian scale of a track observed only once, >= 1: it has no velocity yet, so a
+  /// forecast from one position (constant velocity: standing still) misses a walker who walks on
+  /// by metres per second, and its error would set the max score, and with it every walker's
+  /// radius. sigma_j = s_j new_track_scale for such a track (instead of the motion factor), so
+  /// that its own set is the wide one (docs/scoring.md, "Per-pedestrian scales"). 1 (default):
+  /// no special case. Measured, not adopted: 3 shrinks the radii at tau <= 3 by a quarter in the
+  /// flows at the same coverage, with success and collisions within noise on 120 seeds per flow
+  /// (docs/results.md, "New tracks").
+  double new_track_scale = 1.0;
   /// Joint score of Eq. (compact_joint_score). kMax (per-pedestrian balls) gives the same joint
   /// event and Theorem 1 as the paper's kStacked, with radii that do not grow with the number
   /// of tracked pedestrians (docs/scoring.md).
@@ -202,6 +211,8 @@ struct PlannerConfig {
         "PlannerConfig::delay_learning_rate_exponent", "must be finite and >= 0");
     detail::require(std::isfinite(acceleration_scale_s2pm) && acceleration_scale_s2pm >= 0.0,
                     "PlannerConfig::acceleration_scale_s2pm", "must be finite and >= 0");
+    detail::require(std::isfinite(new_track_scale) && new_track_scale >= 1.0,
+                    "PlannerConfig::new_track_scale", "must be finite and >= 1");
     detail::require(acceleration_scale_max >= 1.0, "PlannerConfig::acceleration_scale_max",
                     "must be >= 1 (+inf: no cap)");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
@@ -670,8 +681,10 @@ class CoCoNavPlanner {
                                               : std::numeric_limits<double>::infinity();
   }
 
-  /// min(acceleration_scale_max, 1 + c |a_i|) for track i (history index); 1 when c = 0.
+  /// new_track_scale for a track observed once; else min(acceleration_scale_max,
+  /// 1 + c |a_i|) for track i (history index), 1 when c = 0.
   double motion_scale(int i) const noexcept {
+    if (history_.length(i) < 2) return config_.new_track_scale;
     if (!(config_.acceleration_scale_s2pm > 0.0)) return 1.0;
     return std::min(config_.acceleration_scale_max,
                     1.0 + config_.acceleration_scale_s2pm * recent_acceleration(i));

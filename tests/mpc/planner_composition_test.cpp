@@ -144,6 +144,11 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   EXPECT_EQ(field_of(h), "PlannerConfig::acceleration_scale_max");
   h.acceleration_scale_max = std::numeric_limits<double>::infinity();  // no cap
   EXPECT_NO_THROW(h.validate());
+  PlannerConfig n;
+  n.new_track_scale = 0.5;
+  EXPECT_EQ(field_of(n), "PlannerConfig::new_track_scale");
+  n.new_track_scale = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(n), "PlannerConfig::new_track_scale");
 }
 
 // Constant velocity wrapped so that it reports its own scale for every track.
@@ -208,6 +213,52 @@ TEST(MotionScale, PlannerScalesEachTrackByItsAcceleration) {
   EXPECT_EQ(s[1], 1.0);
   EXPECT_EQ(s[2], 1.0);
   EXPECT_GT(run(c, std::nan(""), &s), 0);
+}
+
+// A walker seen for the first time at the third step gets new_track_scale times the
+// predictor's scale for exactly that step (one position: no velocity yet), the motion factor
+// afterwards, while a walker tracked since the start keeps the predictor's scale; with the
+// default 1 nothing changes.
+TEST(MotionScale, ATrackObservedOnceGetsTheNewTrackScale) {
+  const auto run = [](PlannerConfig c, double predictor_scale, int steps) {
+    ScaledCv pred;
+    pred.scale = predictor_scale;
+    CoCoNavPlanner<Unicycle, ScaledCv> planner(Unicycle(UnicycleConfig{}), pred, small(c));
+    CoCoNavPlanner<Unicycle, ScaledCv>::Input in;
+    in.reference.goal = Vec2(8.0, 0.0);
+    in.reference.desired_speed_mps = 0.0;
+    in.state.setZero();
+    std::vector<double> seen;  // scale of track 5 at each step it is forecast
+    for (int k = 0; k < steps; ++k) {
+      const double t = 0.2 * k;
+      std::vector<PedestrianObservation> peds = {{7, Vec2(2.0 + 0.5 * t, 2.0), 0.25}};
+      if (k >= 2) peds.push_back({5, Vec2(1.0, -1.5 + 1.2 * (t - 0.4)), 0.25});
+      in.time_s = t;
+      in.pedestrians = &peds;
+      planner.step(in);
+      const int j = planner.forecast().find(5);
+      if (j >= 0) seen.push_back(planner.forecast().scale(j));
+      const int old = planner.forecast().find(7);  // seen since step 0
+      EXPECT_GE(old, 0);
+      if (old >= 0 && k >= 1) {
+        EXPECT_NEAR(planner.forecast().scale(old), predictor_scale, 1e-12) << k;
+      }
+    }
+    return seen;
+  };
+  PlannerConfig c;
+  c.new_track_scale = 3.0;
+  std::vector<double> s = run(c, 1.0, 5);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0], 3.0);           // observed once
+  EXPECT_NEAR(s[1], 1.0, 1e-12);  // two positions: velocity known, no acceleration yet
+  EXPECT_NEAR(s[2], 1.0, 1e-9);   // constant velocity: motion factor 1
+  s = run(c, 2.0, 3);
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0], 6.0);  // the predictor's own scale multiplies it
+  s = run(PlannerConfig{}, 1.0, 3);
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0], 1.0);  // default: no special case
 }
 
 TEST(DelayLearningRate, LongHorizonsLearnSlowerAndTheFirstIsUntouched) {

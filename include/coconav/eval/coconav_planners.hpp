@@ -317,6 +317,8 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
                              : v == 1.0 ? FallbackRule::kLeastViolating
                                         : static_cast<FallbackRule>(99);
        }},
+      {"new_track_scale", false, "per-pedestrian scale of a track observed once (>= 1; 1: off)",
+       [](PlannerConfig& c, double v) { c.new_track_scale = v; }},
       {"acceleration_scale_s2pm", false,
        "per-pedestrian scale sigma = 1 + c |a| of the calibrated radius, c in s^2/m (0: off)",
        [](PlannerConfig& c, double v) { c.acceleration_scale_s2pm = v; }},
