@@ -15,46 +15,30 @@ cd "$(dirname "$0")/.."
 build="${1:-${COCONAV_BUILD_DIR:-build/release}}"
 app="$build/examples/coconav_crowdnav"
 [ -x "$app" ] || { echo "build $app first (scripts/demo.sh builds it)" >&2; exit 2; }
-out=results/frontier
-mkdir -p "$out"
 trials="${TRIALS:-40}"
 seed="${SEED:-11000}"
 threads="${THREADS:-2}"
-# name|method|--set overrides (space separated)
+# name|method|--set overrides (space separated)|extra flags
 rows=(
-  "coconav, q_cap 1.5 m|coconav|mpc.q_cap_m=1.5"
-  "coconav, q_cap 2.5 m|coconav|mpc.q_cap_m=2.5"
-  "coconav, q_cap 3.5 m|coconav|mpc.q_cap_m=3.5"
-  "coconav (q_cap 5 m)|coconav|"
-  "coconav, q_cap 7 m|coconav|mpc.q_cap_m=7"
-  "coconav, CPI learning rate 0.1|coconav|calibrator.cpi.learning_rate=0.1"
-  "coconav, quantile tracker|coconav|calibrator.method=1"
-  "coconav, quantile tracker, delta 0.02|coconav|calibrator.method=1 calibrator.alpha=0.02"
-  "coconav, ACI|coconav|calibrator.method=2"
-  "coconav-oracle (margin 0.1 m)|coconav-oracle|"
-  "coconav-oracle, margin 0.5 m|coconav-oracle|mpc.margin_buffer_m=0.5"
-  "coconav-oracle, margin 1.0 m|coconav-oracle|mpc.margin_buffer_m=1.0"
-  "coconav-oracle, margin 1.5 m|coconav-oracle|mpc.margin_buffer_m=1.5"
-  "coconav-paper|coconav-paper|"
-  "mppi|mppi|"
-  "acp-mpc|acp-mpc|"
-  "st-planner|st-planner|"
+  "coconav, q_cap 1.5 m|coconav|mpc.q_cap_m=1.5|"
+  "coconav, q_cap 2.5 m|coconav|mpc.q_cap_m=2.5|"
+  "coconav, q_cap 3.5 m|coconav|mpc.q_cap_m=3.5|"
+  "coconav (q_cap 5 m)|coconav||"
+  "coconav, q_cap 7 m|coconav|mpc.q_cap_m=7|"
+  "coconav, CPI learning rate 0.1|coconav|calibrator.cpi.learning_rate=0.1|"
+  "coconav, quantile tracker|coconav|calibrator.method=1|"
+  "coconav, quantile tracker, delta 0.02|coconav|calibrator.method=1 calibrator.alpha=0.02|"
+  "coconav, ACI|coconav|calibrator.method=2|"
+  "coconav-oracle (margin 0.1 m)|coconav-oracle||"
+  "coconav-oracle, margin 0.5 m|coconav-oracle|mpc.margin_buffer_m=0.5|"
+  "coconav-oracle, margin 1.0 m|coconav-oracle|mpc.margin_buffer_m=1.0|"
+  "coconav-oracle, margin 1.5 m|coconav-oracle|mpc.margin_buffer_m=1.5|"
+  "coconav-paper|coconav-paper||"
+  "mppi|mppi||"
+  "acp-mpc|acp-mpc||"
+  "st-planner|st-planner||"
 )
-rm -f "$out/index.tmp"
-i=0
-for entry in "${rows[@]}"; do
-  IFS='|' read -r name method sets <<<"$entry"
-  args=()
-  for s in $sets; do args+=(--set "$s"); done
-  for mode in blind aware; do
-    flags=()
-    [ "$mode" = aware ] && flags+=(--robot-aware)
-    "$app" --scenario all --peds 12 --trials "$trials" --seed "$seed" --method "$method" \
-      --threads "$threads" --quiet "${args[@]}" "${flags[@]}" \
-      --json "$out/lever${i}_${mode}.json" >/dev/null
-  done
-  echo "$i|$name" >>"$out/index.tmp"
-  i=$((i + 1))
-done
-mv "$out/index.tmp" "$out/index.txt"
-/usr/bin/python3 scripts/make_lever_table.py "$out"
+# shellcheck source=scripts/table_rows.sh
+. scripts/table_rows.sh
+run_table_rows "$app" results/frontier "$seed" "$trials" "$threads" "${rows[@]}"
+/usr/bin/python3 scripts/make_lever_table.py results/frontier

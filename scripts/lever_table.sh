@@ -10,48 +10,31 @@ cd "$(dirname "$0")/.."
 build="${1:-${COCONAV_BUILD_DIR:-build/release}}"
 app="$build/examples/coconav_crowdnav"
 [ -x "$app" ] || { echo "build $app first (scripts/demo.sh builds it)" >&2; exit 2; }
-out=results/levers
-mkdir -p "$out"
 trials="${TRIALS:-20}"
 threads="${THREADS:-2}"
-# name|--set overrides (space separated)|extra flags
+# name|method|--set overrides (space separated)|extra flags
 levers=(
-  "coconav||"
-  "stacked score|score=0|"
-  "feedback against q_raw|feedback=0|"
-  "full-horizon pedestrian certificate|certifier.pedestrian_horizon=0|"
-  "no braking continuation|filter.braking_continuation=0|"
-  "continuation required (no weak tier)|filter.continuation_rule=0|"
-  "continuation ends at standstill (hold 0)|filter.continuation_hold_steps=0|"
-  "no obstacle recovery|certifier.obstacle_recovery=0|"
-  "no evasive contingencies|contingency.include_evasive=0|"
-  "shaped MPC penalty (radius normalisation 0.3 m + closing margin 1 s)|mpc.radius_weight_scale_m=0.3 mpc.closing_margin_s=1|"
-  "closing-speed margin 1 s alone|mpc.closing_margin_s=1|"
-  "evasive continuations|filter.evasive_continuations=1|"
-  "calibrator rate divided by tau (delay exponent 1)|delay_learning_rate_exponent=1|"
-  "no per-pedestrian scales (every scale 1)|acceleration_scale_s2pm=0|"
-  "pedestrian certificate H_c = 2|certifier.pedestrian_horizon=2|"
-  "brake when nothing is certified|filter.fallback=0|"
-  "one restart of the MPC|nominal_restarts=1|"
-  "cruise 0.6 m/s|desired_speed_mps=0.6|"
-  "continuous deployment||--continuous"
+  "coconav|coconav||"
+  "stacked score|coconav|score=0|"
+  "feedback against q_raw|coconav|feedback=0|"
+  "full-horizon pedestrian certificate|coconav|certifier.pedestrian_horizon=0|"
+  "no braking continuation|coconav|filter.braking_continuation=0|"
+  "continuation required (no weak tier)|coconav|filter.continuation_rule=0|"
+  "continuation ends at standstill (hold 0)|coconav|filter.continuation_hold_steps=0|"
+  "no obstacle recovery|coconav|certifier.obstacle_recovery=0|"
+  "no evasive contingencies|coconav|contingency.include_evasive=0|"
+  "shaped MPC penalty (radius normalisation 0.3 m + closing margin 1 s)|coconav|mpc.radius_weight_scale_m=0.3 mpc.closing_margin_s=1|"
+  "closing-speed margin 1 s alone|coconav|mpc.closing_margin_s=1|"
+  "evasive continuations|coconav|filter.evasive_continuations=1|"
+  "calibrator rate divided by tau (delay exponent 1)|coconav|delay_learning_rate_exponent=1|"
+  "no per-pedestrian scales (every scale 1)|coconav|acceleration_scale_s2pm=0|"
+  "pedestrian certificate H_c = 2|coconav|certifier.pedestrian_horizon=2|"
+  "brake when nothing is certified|coconav|filter.fallback=0|"
+  "one restart of the MPC|coconav|nominal_restarts=1|"
+  "cruise 0.6 m/s|coconav|desired_speed_mps=0.6|"
+  "continuous deployment|coconav||--continuous"
 )
-i=0
-for entry in "${levers[@]}"; do
-  IFS='|' read -r name sets extra <<<"$entry"
-  args=()
-  for s in $sets; do args+=(--set "$s"); done
-  for mode in blind aware; do
-    flags=()
-    [ "$mode" = aware ] && flags+=(--robot-aware)
-    # shellcheck disable=SC2206
-    [ -n "$extra" ] && flags+=($extra)
-    "$app" --scenario all --peds 12 --trials "$trials" --seed 1 --method coconav \
-      --threads "$threads" --quiet "${args[@]}" "${flags[@]}" \
-      --json "$out/lever${i}_${mode}.json" >/dev/null
-  done
-  echo "$i|$name" >>"$out/index.tmp"
-  i=$((i + 1))
-done
-mv "$out/index.tmp" "$out/index.txt"
-/usr/bin/python3 scripts/make_lever_table.py "$out"
+# shellcheck source=scripts/table_rows.sh
+. scripts/table_rows.sh
+run_table_rows "$app" results/levers 1 "$trials" "$threads" "${levers[@]}"
+/usr/bin/python3 scripts/make_lever_table.py results/levers

@@ -16,23 +16,10 @@ Standard library only, so it runs with any Python 3.
 Usage: scripts/progress_anatomy.py DIR [DIR ...]
 """
 
-import csv
-import glob
-import json
 import math
-import os
 import statistics
-import sys
 
-
-def episode_rows(meta_path):
-    stem = meta_path[: -len("_meta.json")]
-    with open(meta_path) as f:
-        meta = json.load(f)
-    ep = meta["episode"]
-    with open(stem + "_steps.csv") as f:
-        steps = list(csv.DictReader(f))
-    return ep, steps
+from figure_traces import episodes, run
 
 
 def anatomy(ep, steps):
@@ -69,15 +56,10 @@ def median_or_limit(values, limit):
 
 def main(dirs):
     groups = {}
-    for d in dirs:
-        for meta_path in sorted(glob.glob(os.path.join(d, "*_meta.json"))):
-            ep, steps = episode_rows(meta_path)
-            if not steps:
-                continue
-            key = (d, ep["method"], ep["scenario"], ep["peds"])
-            groups.setdefault(key, []).append((ep, steps))
+    for d, ep, steps in episodes(dirs):
+        if steps:
+            groups.setdefault((d, ep["method"], ep["scenario"], ep["peds"]), []).append((ep, steps))
     if not groups:
-        print(f"no traces (*_meta.json) under {' '.join(dirs)}", file=sys.stderr)
         return 2
     print("| traces | method | flow | peds | episodes | SR | t25 (s) | t50 (s) | t75 (s) "
           "| t25->end, arrivals (s) | away |")
@@ -101,14 +83,11 @@ def main(dirs):
                     tail.append(float(ep["time_s"]) - first[0.25])
         tail_s = f"{statistics.median(tail):.0f}" if tail else "-"
         away_s = f"{100 * away / total:.0f}%" if total > 0 else "-"
-        print(f"| {os.path.basename(os.path.normpath(d))} | {method} | {scenario} | {peds} | {len(eps)} | {100 * arrived / len(eps):.0f}% "
+        print(f"| {d} | {method} | {scenario} | {peds} | {len(eps)} | {100 * arrived / len(eps):.0f}% "
               f"| {median_or_limit(t[0.25], limit)} | {median_or_limit(t[0.5], limit)} "
               f"| {median_or_limit(t[0.75], limit)} | {tail_s} | {away_s} |")
     return 0
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__.strip().splitlines()[-1], file=sys.stderr)
-        sys.exit(2)
-    sys.exit(main(sys.argv[1:]))
+    run(main, __doc__)

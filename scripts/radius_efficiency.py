@@ -16,12 +16,9 @@ Standard library only, so it runs with any Python 3.
 Usage: scripts/radius_efficiency.py DIR [DIR ...]
 """
 
-import csv
-import glob
-import json
-import os
 import statistics
-import sys
+
+from figure_traces import episodes, run
 
 TAUS = (1, 3, 6, 12)
 
@@ -32,22 +29,16 @@ def quantile(sorted_values, p):
 
 def main(dirs):
     groups = {}
-    for d in dirs:
-        for meta_path in sorted(glob.glob(os.path.join(d, "*_meta.json"))):
-            with open(meta_path) as f:
-                ep = json.load(f)["episode"]
-            stem = meta_path[: -len("_meta.json")]
-            key = (os.path.basename(os.path.normpath(d)), ep["method"], ep["scenario"], ep["peds"])
-            acc = groups.setdefault(key, {t: ([], []) for t in TAUS})
-            with open(stem + "_steps.csv") as f:
-                for row in csv.DictReader(f):
-                    for t in TAUS:
-                        s, q = row.get(f"s{t}", ""), row.get(f"iq{t}", "")
-                        if s != "" and q != "":
-                            acc[t][0].append(float(s))
-                            acc[t][1].append(float(q))
+    for d, ep, steps in episodes(dirs):
+        key = (d, ep["method"], ep["scenario"], ep["peds"])
+        acc = groups.setdefault(key, {t: ([], []) for t in TAUS})
+        for row in steps:
+            for t in TAUS:
+                s, q = row.get(f"s{t}", ""), row.get(f"iq{t}", "")
+                if s != "" and q != "":
+                    acc[t][0].append(float(s))
+                    acc[t][1].append(float(q))
     if not groups:
-        print(f"no traces (*_meta.json) under {' '.join(dirs)}", file=sys.stderr)
         return 2
     print("| traces | method | flow | peds | tau | scores | s90 | s99 | q median | ratio | miss |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -67,7 +58,4 @@ def main(dirs):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__.strip().splitlines()[-1], file=sys.stderr)
-        sys.exit(2)
-    sys.exit(main(sys.argv[1:]))
+    run(main, __doc__)
