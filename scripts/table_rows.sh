@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # SPDX-License-Identifier: MIT
 # Sourced by scripts/lever_table.sh and scripts/frontier.sh: runs one coconav_crowdnav
 # configuration per row, robot-blind and robot-aware, 12 pedestrians, the three flows, and
