@@ -1,5 +1,5 @@
-# shellcheck shell=bash
 # SPDX-License-Identifier: MIT
+# shellcheck shell=bash
 # Sourced by scripts/lever_table.sh and scripts/frontier.sh: runs one coconav_crowdnav
 # configuration per row, robot-blind and robot-aware, 12 pedestrians, the three flows, and
 # writes OUT/lever<i>_<mode>.json and OUT/index.txt for scripts/make_lever_table.py.
