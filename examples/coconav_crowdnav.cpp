@@ -35,6 +35,9 @@ const char* kUsage =
     "  --exit-clearance M  flows: a pedestrian leaving the area within M metres of the robot\n"
     "                    walks on and respawns only once M metres away (default 0: respawn\n"
     "                    on crossing the exit line)\n"
+    "  --side-walls      the robot's map is a walled corridor: x = 0 and x = 10, closed 1 m\n"
+    "                    behind the start and 1 m past the goal; the robot must traverse the\n"
+    "                    crowd instead of walking around it; the pedestrians ignore the walls\n"
     "  --continuous      one deployment per configuration: the trials run in seed order and\n"
     "                    the CoCoNav-family calibrators carry over from episode to episode\n"
     "  --time-limit SEC  episode time limit (default 90)\n"
@@ -138,6 +141,7 @@ int main(int argc, char** argv) {
        continuous = false;
   double time_limit = 90.0;
   double exit_clearance = 0.0;
+  bool side_walls = false;
   std::string json_path, csv_path, figures_dir;
   std::string method_arg = "all";
   std::vector<ev::PlannerOverride> overrides;
@@ -185,6 +189,8 @@ int main(int argc, char** argv) {
       exit_clearance = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !std::isfinite(exit_clearance) || exit_clearance < 0.0)
         usage_error("--exit-clearance must be a finite number >= 0, got '" + v + "'");
+    } else if (arg == "--side-walls") {
+      side_walls = true;
     } else if (arg == "--continuous") {
       continuous = true;
     } else if (arg == "--time-limit") {
@@ -247,6 +253,7 @@ int main(int argc, char** argv) {
       batch.scenario.shift.enabled = shift;
       batch.scenario.robot_aware = robot_aware;
       batch.scenario.exit_clearance_m = exit_clearance;
+      batch.scenario.side_walls = side_walls;
       batch.episode.time_limit_s = time_limit;
       batch.episode.record_trace = !figures_dir.empty();
       batch.episode.record_predictions = !figures_dir.empty();
@@ -291,6 +298,7 @@ int main(int argc, char** argv) {
           << ",\"robot_aware\":" << (robot_aware ? "true" : "false")
           << ",\"continuous\":" << (continuous ? "true" : "false")
           << ",\"exit_clearance_m\":" << ev::json_number(exit_clearance)
+          << ",\"side_walls\":" << (side_walls ? "true" : "false")
           << ",\"time_limit_s\":" << ev::json_number(time_limit)
           << ",\"planning_dt_s\":" << ev::json_number(batch.episode.planning_dt_s)
           << ",\"substeps\":" << batch.episode.substeps << ",\"shard\":\"" << shard_i << "/"

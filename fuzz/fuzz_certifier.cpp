@@ -142,11 +142,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto recovered = [](double r, double r0) { return r0 < 0.0 ? r - r0 : r; };
   for (int tau = 1; tau <= horizon; ++tau) {
     const coconav::Vec2& p = z.positions[static_cast<std::size_t>(tau)];
+    const coconav::Vec2& prev = z.positions[static_cast<std::size_t>(tau - 1)];
     for (int j = 0; j < f.size(); ++j) take_r(rec.residual(z, f, q_ptr, j, tau));
     for (const coconav::DiscObstacle& d : obs.discs)
       take_r(recovered(rec.disc_residual(p, d), rec.disc_residual(p0, d)));
+    // A leg that touches a wall keeps the plain residual (no passing through it).
     for (const coconav::SegmentObstacle& s : obs.segments)
-      take_r(recovered(rec.segment_residual(p, s), rec.segment_residual(p0, s)));
+      take_r(coconav::segments_intersect(prev, p, s.a, s.b)
+                 ? rec.segment_residual(p, s)
+                 : recovered(rec.segment_residual(p, s), rec.segment_residual(p0, s)));
   }
   COCONAV_FUZZ_CHECK(cr.margin == best_r);
   // Nothing to check gives m = +inf with no binding; residuals that are all +inf (distances

@@ -69,8 +69,10 @@ consume() {
 install_variant full
 ls "$work"/prefix-full/lib*/cmake/CoCoNav/CoCoNavMpcTargets.cmake >/dev/null ||
   { echo "the full package has no CoCoNavMpcTargets.cmake" >&2; exit 1; }
+# Each consumer of CoCoNav::mpc links the static Ceres (about a minute on two cores); the C++20
+# consumers use the core only (the C++20 build of the Ceres code is scripts/ci_all.sh test20).
 consume full 17 ON
-consume full 20 ON
+consume full 20 OFF
 consume full 17 OFF core
 consume full 17 ON mpc
 # CMake's default: no build type, no optimisation. The defaults must still move the robot.
@@ -103,9 +105,12 @@ echo "   COMPONENTS mpc on the Ceres-less package: refused, as it must be"
 
 for std in 17 20; do
   dir="$work/subdir-cxx$std"
-  echo "== add_subdirectory consumer: C++$std"
+  mpc=ON
+  [ "$std" = 17 ] || mpc=OFF # as above: the C++20 consumer uses the core only
+  echo "== add_subdirectory consumer: C++$std, CoCoNav::mpc $mpc"
   cmake -S tests/consumer_subdir -B "$dir" -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_STANDARD="$std" -DCOCONAV_SOURCE_DIR="$repo" >"$dir.configure.log" ||
+    -DCMAKE_CXX_STANDARD="$std" -DCOCONAV_SOURCE_DIR="$repo" -DCONSUMER_WITH_MPC="$mpc" \
+    >"$dir.configure.log" ||
     { cat "$dir.configure.log"; exit 1; }
   cmake --build "$dir" -j "$jobs" >"$dir.build.log" || { cat "$dir.build.log"; exit 1; }
   "$dir/coconav_subdir_consumer" | sed 's/^/   /'

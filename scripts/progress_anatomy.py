@@ -11,6 +11,10 @@ Reads the per-episode traces of `coconav_crowdnav --figures DIR` (files <stem>_s
   t25->end          median time from t25 to the end of the successful episodes
   away              share of the path length driven while the distance to the goal grew
   SR                share of the episodes that arrived
+  outside           episodes whose robot centre left the crowd area's x-range [0, 10] m by
+                    more than 0.5 m (it walked around the crowd instead of through it; in the
+                    scene with side walls, `--side-walls`, it cannot), and how many of the
+                    arrivals did
 Standard library only, so it runs with any Python 3.
 
 Usage: scripts/progress_anatomy.py DIR [DIR ...]
@@ -18,6 +22,9 @@ Usage: scripts/progress_anatomy.py DIR [DIR ...]
 
 import math
 import statistics
+
+AREA_M = 10.0  # the crowd area [0, 10] x [0, 10] m of docs/evaluation.md
+OUTSIDE_M = 0.5  # beyond its side edges by more than this counts as outside
 
 from figure_traces import episodes, run
 
@@ -30,8 +37,10 @@ def anatomy(ep, steps):
     away = 0.0
     total = 0.0
     prev = None
+    outside = False
     for r in steps:
         x, y, t = float(r["x"]), float(r["y"]), float(r["t"])
+        outside = outside or x < -OUTSIDE_M or x > AREA_M + OUTSIDE_M
         dist = math.hypot(gx - x, gy - y)
         prog = 1.0 - dist / length
         for f in first:
@@ -43,7 +52,7 @@ def anatomy(ep, steps):
             if dist > prev[2]:
                 away += seg
         prev = (x, y, dist)
-    return first, away, total
+    return first, away, total, outside
 
 
 def median_or_limit(values, limit):
@@ -62,16 +71,19 @@ def main(dirs):
     if not groups:
         return 2
     print("| traces | method | flow | peds | episodes | SR | t25 (s) | t50 (s) | t75 (s) "
-          "| t25->end, arrivals (s) | away |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "| t25->end, arrivals (s) | away | outside (arrivals) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (d, method, scenario, peds), eps in sorted(groups.items()):
         t = {0.25: [], 0.5: [], 0.75: []}
         tail = []
         away = total = 0.0
         arrived = 0
+        outside = outside_arrived = 0
         limit = 0.0
         for ep, steps in eps:
-            first, a, tot = anatomy(ep, steps)
+            first, a, tot, out = anatomy(ep, steps)
+            outside += out
+            outside_arrived += out and ep["success"]
             limit = max(limit, float(ep["time_s"]))
             for f in t:
                 t[f].append(first[f])
@@ -85,7 +97,8 @@ def main(dirs):
         away_s = f"{100 * away / total:.0f}%" if total > 0 else "-"
         print(f"| {d} | {method} | {scenario} | {peds} | {len(eps)} | {100 * arrived / len(eps):.0f}% "
               f"| {median_or_limit(t[0.25], limit)} | {median_or_limit(t[0.5], limit)} "
-              f"| {median_or_limit(t[0.75], limit)} | {tail_s} | {away_s} |")
+              f"| {median_or_limit(t[0.75], limit)} | {tail_s} | {away_s} "
+              f"| {outside} ({outside_arrived}) |")
     return 0
 
 

@@ -469,6 +469,42 @@ TEST(ObstacleRecovery, SegmentsRecoverToo) {
   EXPECT_TRUE(rec.is_certified(away, s.forecast, s.q.data(), s.obstacles));
 }
 
+// A wall is two-sided: a roll-out that starts inside its margin and steps through it also gets
+// farther from it, step by step. Recovery lets the robot back away from the wall, not pass.
+TEST(ObstacleRecovery, ARolloutThatPassesThroughAWallIsNotCertified) {
+  Scene s;
+  s.obstacles.segments.push_back(SegmentObstacle{Vec2(0.03, -5.0), Vec2(0.03, 5.0)});  // x = 0.03
+  CertifierConfig rec_cfg;
+  rec_cfg.obstacle_recovery = true;
+  const Certifier rec(rec_cfg);
+  Rollout through = s.straight(1.0);  // positions only: 0.1 m per step along +x
+  Rollout back = through;
+  for (int tau = 0; tau <= kH; ++tau) {
+    through.positions[static_cast<std::size_t>(tau)] = Vec2(0.1 * tau, 0.0);
+    back.positions[static_cast<std::size_t>(tau)] = Vec2(-0.1 * tau, 0.0);
+  }
+  // Every position of `through` is at least as far from the wall as the start (0.03 m)...
+  const SegmentObstacle& wall = s.obstacles.segments[0];
+  for (int tau = 1; tau <= kH; ++tau)
+    ASSERT_GE(coconav::distance_to_segment(through.positions[static_cast<std::size_t>(tau)], wall.a,
+                                           wall.b),
+              0.03 - 1e-12);
+  // ...but its first leg crosses it.
+  const Certificate c = rec.certify(through, s.forecast, s.q.data(), s.obstacles);
+  EXPECT_FALSE(c.certified);
+  EXPECT_EQ(c.binding, Binding::kSegment);
+  EXPECT_EQ(c.tau, 1);
+  EXPECT_FALSE(rec.is_certified(through, s.forecast, s.q.data(), s.obstacles));
+  EXPECT_TRUE(rec.certify(back, s.forecast, s.q.data(), s.obstacles).certified);
+  EXPECT_TRUE(rec.is_certified(back, s.forecast, s.q.data(), s.obstacles));
+  // The crossing test itself: touching counts, parallel and disjoint do not.
+  EXPECT_TRUE(coconav::segments_intersect(Vec2(0, 0), Vec2(1, 0), Vec2(1, -1), Vec2(1, 1)));
+  EXPECT_TRUE(coconav::segments_intersect(Vec2(0, 0), Vec2(2, 0), Vec2(1, -1), Vec2(1, 1)));
+  EXPECT_FALSE(coconav::segments_intersect(Vec2(0, 0), Vec2(0.9, 0), Vec2(1, -1), Vec2(1, 1)));
+  EXPECT_FALSE(coconav::segments_intersect(Vec2(0, 0), Vec2(1, 0), Vec2(0, 1), Vec2(1, 1)));
+  EXPECT_TRUE(coconav::segments_intersect(Vec2(0, 0), Vec2(2, 0), Vec2(1, 0), Vec2(3, 0)));
+}
+
 // Exact forecasts give scores of exactly 0. Judged against q_raw (the paper's e^raw), a score
 // of 0 is a miss as soon as q_raw < 0, and the integrator then pumps the radius up; judged
 // against q_eff = max(0, q_raw) it is always covered.

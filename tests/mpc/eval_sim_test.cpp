@@ -225,6 +225,65 @@ TEST(Scenarios, ExitClearanceKeepsWalkersFromVanishingNextToTheRobot) {
   }
 }
 
+// The side walls are segments of the robot's map on the area's side edges, closed by end walls
+// side_wall_overhang_m behind the start and past the goal; the crowd does not see them, so that
+// it moves exactly as in the open scene of the same seed.
+TEST(Scenarios, SideWallsBoundTheRobotsMapAndLeaveTheCrowdAlone) {
+  for (const ev::FlowKind f :
+       {ev::FlowKind::kOpposing, ev::FlowKind::kIntersecting, ev::FlowKind::kUnstructured}) {
+    ev::ScenarioConfig open;
+    open.flow = f;
+    open.num_pedestrians = 12;
+    ev::ScenarioConfig walled = open;
+    walled.side_walls = true;
+    walled.side_wall_overhang_m = 1.5;
+    ev::CrowdWorld a(open, 3), b(walled, 3);
+    EXPECT_TRUE(a.obstacles().segments.empty());
+    ASSERT_EQ(b.obstacles().segments.size(), 4u);
+    ASSERT_EQ(b.obstacles().discs.size(), a.obstacles().discs.size());
+    // The four walls are the sides of the rectangle [0, area] x [y0, y1].
+    const double y0 = open.start_y_m - 1.5, y1 = open.goal_y_m + 1.5;
+    double length = 0.0;
+    for (const auto& s : b.obstacles().segments) {
+      length += (s.b - s.a).norm();
+      for (const Vec2& e : {s.a, s.b}) {
+        EXPECT_TRUE(e.x() == 0.0 || e.x() == open.area_size_m) << e.transpose();
+        EXPECT_TRUE(e.y() == y0 || e.y() == y1) << e.transpose();
+      }
+    }
+    EXPECT_DOUBLE_EQ(length, 2.0 * (open.area_size_m + (y1 - y0)));
+    // Start and goal inside, at least 1 m from every wall.
+    for (const Vec2& p : {b.robot_start(), b.robot_goal()})
+      for (const auto& s : b.obstacles().segments)
+        EXPECT_GE(coconav::distance_to_segment(p, s.a, s.b), 1.0 - 1e-12);
+    EXPECT_EQ(a.robot_start(), b.robot_start());
+    EXPECT_EQ(a.robot_goal(), b.robot_goal());
+    const ev::ExternalAgent robot{Vec2(5.0, 5.0), Vec2(0.0, 0.5)};
+    std::vector<PedestrianObservation> pa, pb;
+    for (int k = 0; k < 600; ++k) {
+      a.advance(0.05, robot);
+      b.advance(0.05, robot);
+      a.pedestrians(pa);
+      b.pedestrians(pb);
+      ASSERT_EQ(pa.size(), pb.size());
+      for (std::size_t i = 0; i < pa.size(); ++i) {
+        ASSERT_EQ(pa[i].id, pb[i].id);
+        ASSERT_EQ(pa[i].position, pb[i].position) << "step " << k;
+      }
+    }
+  }
+  ev::ScenarioConfig bad;
+  for (const double v : {-0.1, std::numeric_limits<double>::infinity()}) {
+    bad.side_wall_overhang_m = v;
+    try {
+      bad.validate();
+      ADD_FAILURE() << "side_wall_overhang_m = " << v << " accepted";
+    } catch (const coconav::ConfigError& e) {
+      EXPECT_EQ(e.field(), "ScenarioConfig::side_wall_overhang_m");
+    }
+  }
+}
+
 TEST(Scenarios, FlowDirections) {
   // Opposing: mean velocity points down (-y); intersecting: to the right (+x).
   for (auto [f, axis, sign] : {std::tuple{ev::FlowKind::kOpposing, 1, -1.0},

@@ -39,7 +39,10 @@ struct CertifierConfig {
   /// margin stays braking for good. true replaces such an obstacle's residual by r_tau - r_0:
   /// the roll-out may not get any closer to it than it is now (so a robot in contact may back
   /// away). Obstacles whose margin is not entered (r_0 >= 0) are unchanged, and
-  /// so are all pedestrian residuals (Theorem 1 is about pedestrians).
+  /// so are all pedestrian residuals (Theorem 1 is about pedestrians). A segment (a wall) is
+  /// two-sided: moving through it also increases the distance to it, so a step of the roll-out
+  /// whose leg p_{tau-1} -> p_tau touches or crosses the segment keeps the plain residual
+  /// (recovery lets the robot back away from a wall, never pass through it).
   bool obstacle_recovery = false;
 
   /// @throws ConfigError naming the field when a length is negative or not finite.
@@ -183,10 +186,11 @@ class Certifier {
         consider(recovered(disc_residual(p, d), disc_residual(z.positions[0], d)), Binding::kDisc,
                  tau, static_cast<int>(o));
       }
+      const Vec2& prev = z.positions[static_cast<std::size_t>(tau - 1)];
       for (std::size_t s = 0; s < obstacles.segments.size(); ++s) {
         const SegmentObstacle& seg = obstacles.segments[s];
-        consider(recovered(segment_residual(p, seg), segment_residual(z.positions[0], seg)),
-                 Binding::kSegment, tau, static_cast<int>(s));
+        consider(recovered_segment(prev, p, seg, z.positions[0]), Binding::kSegment, tau,
+                 static_cast<int>(s));
       }
     }
     out.margin = best;
@@ -235,9 +239,9 @@ class Certifier {
         if (!(recovered(disc_residual(p, d), disc_residual(z.positions[0], d)) >= 0.0))
           return false;
       }
+      const Vec2& prev = z.positions[static_cast<std::size_t>(tau - 1)];
       for (const SegmentObstacle& s : obstacles.segments) {
-        if (!(recovered(segment_residual(p, s), segment_residual(z.positions[0], s)) >= 0.0))
-          return false;
+        if (!(recovered_segment(prev, p, s, z.positions[0]) >= 0.0)) return false;
       }
     }
     return true;
@@ -270,6 +274,19 @@ class Certifier {
   /// dist(p, segment) - R_r - obstacle_margin, metres.
   double segment_residual(const Vec2& p, const SegmentObstacle& s) const noexcept {
     return distance_to_segment(p, s.a, s.b) - config_.robot_radius_m - config_.obstacle_margin_m;
+  }
+
+  /// The residual of segment s at the roll-out step whose leg is prev -> p, with
+  /// CertifierConfig::obstacle_recovery applied (p0: the roll-out's first position): r - r_0
+  /// when the roll-out starts inside the margin and the leg does not touch the segment, the
+  /// plain residual r otherwise. Metres.
+  double recovered_segment(const Vec2& prev, const Vec2& p, const SegmentObstacle& s,
+                           const Vec2& p0) const noexcept {
+    const double r = segment_residual(p, s);
+    if (!config_.obstacle_recovery) return r;
+    const double r0 = segment_residual(p0, s);
+    if (!(r0 < 0.0) || segments_intersect(prev, p, s.a, s.b)) return r;
+    return r - r0;
   }
 
  private:

@@ -7,6 +7,7 @@
 /// so that steady-state operation performs no heap allocation.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -167,6 +168,25 @@ inline double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) n
   double t = len2 > 0.0 ? (p - a).dot(ab) / len2 : 0.0;
   t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
   return (p - (a + t * ab)).norm();
+}
+
+/// Whether the closed segments [p1, p2] and [q1, q2] have a point in common (touching counts),
+/// from the signs of orientation products. Coordinates must be finite.
+inline bool segments_intersect(const Vec2& p1, const Vec2& p2, const Vec2& q1,
+                               const Vec2& q2) noexcept {
+  const auto orient = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+    const double c = (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    return (c > 0.0) - (c < 0.0);
+  };
+  const auto within = [](const Vec2& a, const Vec2& b, const Vec2& c) {  // c collinear with ab
+    return std::min(a.x(), b.x()) <= c.x() && c.x() <= std::max(a.x(), b.x()) &&
+           std::min(a.y(), b.y()) <= c.y() && c.y() <= std::max(a.y(), b.y());
+  };
+  const int d1 = orient(q1, q2, p1), d2 = orient(q1, q2, p2);
+  const int d3 = orient(p1, p2, q1), d4 = orient(p1, p2, q2);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  return (d1 == 0 && within(q1, q2, p1)) || (d2 == 0 && within(q1, q2, p2)) ||
+         (d3 == 0 && within(p1, p2, q1)) || (d4 == 0 && within(p1, p2, q2));
 }
 
 }  // namespace coconav

@@ -110,8 +110,18 @@ struct ScenarioConfig {
   /// far away, so that nobody vanishes next to the robot (a vanished track within the relevance
   /// radius is a perception exception B_k). 0 (default): respawn on crossing the exit line.
   double exit_clearance_m = 0.0;
-  double stuck_factor = 3.0;  ///< re-target after stuck_factor * (dist/speed) + 10 s
-  bool robot_aware = false;   ///< pedestrians react to the robot (default: blind)
+  /// The robot's map bounds the crowd area at its sides: segment obstacles on x = 0 and
+  /// x = area_size_m, from y = start_y_m - side_wall_overhang_m to goal_y_m +
+  /// side_wall_overhang_m, closed by two end walls on those two lines, so that the robot has
+  /// to traverse the area (as in the paper's Section V-A) instead of walking around the crowd.
+  /// They are part of obstacles(), which the planners, the certifier, the collision metric and
+  /// the traces see; the pedestrians do not (in the intersecting flow they enter and leave
+  /// through them, as from a crossing corridor). false (default): the open scene, where nothing
+  /// stops the robot from leaving the area sideways (docs/evaluation.md, "Side walls").
+  bool side_walls = false;
+  double side_wall_overhang_m = 1.0;  ///< end walls this far behind start and past goal, m
+  double stuck_factor = 3.0;          ///< re-target after stuck_factor * (dist/speed) + 10 s
+  bool robot_aware = false;           ///< pedestrians react to the robot (default: blind)
   SocialForceConfig social_force;
   ShiftConfig shift;
 
@@ -127,6 +137,8 @@ struct ScenarioConfig {
                              "must not exceed endpoint_x_max_m");
     coconav::detail::require(std::isfinite(exit_clearance_m) && exit_clearance_m >= 0.0,
                              "ScenarioConfig::exit_clearance_m", "must be finite and >= 0");
+    coconav::detail::require(std::isfinite(side_wall_overhang_m) && side_wall_overhang_m >= 0.0,
+                             "ScenarioConfig::side_wall_overhang_m", "must be finite and >= 0");
     coconav::detail::require(num_obstacles >= 0, "ScenarioConfig::num_obstacles",
                              "must be non-negative");
     coconav::detail::require(
@@ -163,6 +175,15 @@ class CrowdWorld final : public World {
       : config_(config), rng_(mix_seed(seed, 0x5C3A)), crowd_(config.social_force) {
     config_.validate();
     sample_geometry();
+    robot_map_ = obstacles_;
+    if (config_.side_walls) {
+      const double y0 = config_.start_y_m - config_.side_wall_overhang_m;
+      const double y1 = config_.goal_y_m + config_.side_wall_overhang_m;
+      robot_map_.segments.push_back({Vec2(0.0, y0), Vec2(0.0, y1)});
+      robot_map_.segments.push_back({Vec2(area(), y0), Vec2(area(), y1)});
+      robot_map_.segments.push_back({Vec2(0.0, y0), Vec2(area(), y0)});
+      robot_map_.segments.push_back({Vec2(0.0, y1), Vec2(area(), y1)});
+    }
     sample_initial_crowd();
   }
 
@@ -171,7 +192,9 @@ class CrowdWorld final : public World {
   SocialForceCrowd& crowd() noexcept { return crowd_; }
 
   double time_s() const override { return time_s_; }
-  const StaticObstacles& obstacles() const override { return obstacles_; }
+  /// The robot's map: the static discs, and the side walls when ScenarioConfig::side_walls is
+  /// set. The crowd moves among the discs only.
+  const StaticObstacles& obstacles() const override { return robot_map_; }
   Vec2 robot_start() const override { return start_; }
   double robot_start_heading() const override {
     const Vec2 d = goal_ - start_;
@@ -413,7 +436,8 @@ class CrowdWorld final : public World {
   ScenarioConfig config_;
   Rng rng_;
   SocialForceCrowd crowd_;
-  StaticObstacles obstacles_;
+  StaticObstacles obstacles_;  // what the crowd moves among
+  StaticObstacles robot_map_;  // obstacles_ and the side walls: obstacles()
   Vec2 start_ = Vec2::Zero();
   Vec2 goal_ = Vec2::Zero();
   ExternalAgent robot_;
