@@ -9,6 +9,8 @@
 #              unstructured flow, 8 pedestrians: ACI (finite frames only), P-control, CPI
 #   Table III: same runs: ACP-MPC, P-control MPC, CPI-MPC (SR, MD, CR, NT, PL)
 #   Table IV:  same runs: Quasi-hard, Soft-only, CPI-MPC (MD, NT, PL)
+#   Corridor:  Table I again with --side-walls (the robot has to traverse the crowd; section
+#              "Side walls" of docs/results.md), both crowd modes
 #   Replay:    eth_native, hotel, zara1 (skipped when the data directory is absent)
 # Usage: scripts/full_eval.sh [build-dir]   (env COCONAV_THREADS, default 2; COCONAV_SEED, 1000)
 set -euo pipefail
@@ -49,6 +51,18 @@ done
   > "$out/goals_blind_continuous.md"
 /usr/bin/python3 scripts/make_goal_table.py "$out/table1_aware_continuous.json" --aware \
   > "$out/goals_aware_continuous.md"
+for mode in blind aware; do
+  flags=(--side-walls)
+  name=table1_walls
+  [ "$mode" = aware ] && flags+=(--robot-aware) && name=table1_aware_walls
+  echo "== Table I in the walled corridor ($mode) =="
+  "$app" --scenario all --peds 4,8,12 --trials 10 --seed "$seed" --method all "${flags[@]}" \
+    --threads "$threads" --json "$out/$name.json" --quiet
+  /usr/bin/python3 scripts/make_table.py "$out/$name.json" --extras > "$out/$name.md"
+done
+/usr/bin/python3 scripts/make_goal_table.py "$out/table1_walls.json" > "$out/goals_blind_walls.md"
+/usr/bin/python3 scripts/make_goal_table.py "$out/table1_aware_walls.json" --aware \
+  > "$out/goals_aware_walls.md"
 echo "== Tables II-IV: unstructured flow, 8 pedestrians, distribution shift, 10 trials =="
 "$app" --scenario unstructured --peds 8 --trials 10 --seed "$seed" --shift \
   --method acp-mpc,pcontrol-mpc,aci-mpc,coconav-paper,coconav,coconav-oracle,soft-only,quasi-hard \

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "coconav/certify/certifier.hpp"
@@ -317,6 +318,69 @@ TEST(Fallback, LeastViolatingExecutesTheLargestMarginWhenNothingIsCertified) {
   EXPECT_DOUBLE_EQ(b.selected.margin, best);
 }
 
+// SafetyFilterConfig::static_obstacles_first on scenes where nothing is certified: 400 scenes of
+// four walkers (random positions, velocities and radii) and a wall 0.55-0.95 m to one side. The
+// plain least-violating rule trades wall metres for pedestrian metres and runs into the wall in
+// some of them; with the option the choice keeps clear of the wall whenever some candidate or
+// the brake does, and it is the largest margin among those that do.
+TEST(Fallback, StaticObstaclesFirstKeepsTheRobotOutOfTheWall) {
+  std::mt19937 rng(7);
+  const auto uniform = [&rng]() { return 2.0 * (static_cast<double>(rng()) / 4294967296.0) - 1.0; };
+  int uncertified = 0, plain_into_wall = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Scene s;
+    s.q.assign(kH, 0.3 + 0.3 * (uniform() + 1.0));
+    for (int j = 0; j < 4; ++j) {
+      const int id = s.forecast.add(j + 1, 0.25);
+      const Vec2 p(1.0 + 1.2 * uniform(), 1.5 * uniform());
+      const Vec2 v(-1.0 + 0.5 * uniform(), 0.5 * uniform());
+      for (int tau = 1; tau <= kH; ++tau) s.forecast.at(id, tau) = p + 0.2 * tau * v;
+    }
+    const double side = uniform() > 0.0 ? 1.0 : -1.0;
+    const double wy = side * (0.55 + 0.2 * (uniform() + 1.0));
+    s.obstacles.segments.push_back(SegmentObstacle{Vec2(-3.0, wy), Vec2(3.0, wy)});
+    const Certifier cert;
+    ContingencyConfig ec;
+    ec.include_evasive = true;
+    ContingencyLibrary<Unicycle> lib(s.dyn, ec, kH);
+    lib.generate(s.x0, s.u_prev);
+    SafetyFilterConfig plain_cfg;
+    plain_cfg.fallback = FallbackRule::kLeastViolating;
+    SafetyFilterConfig first_cfg = plain_cfg;
+    first_cfg.static_obstacles_first = true;
+    SafetyFilter<Unicycle> plain(plain_cfg, kH), first(first_cfg, kH);
+    const FilterDecision a = plain.select(nullptr, lib, cert, s.forecast, s.q.data(), s.obstacles);
+    const FilterDecision b = first.select(nullptr, lib, cert, s.forecast, s.q.data(), s.obstacles);
+    ASSERT_EQ(a.no_certified_action, b.no_certified_action);
+    if (!b.no_certified_action) {  // something certified: the option changes nothing
+      EXPECT_EQ(a.candidate, b.candidate);
+      continue;
+    }
+    ++uncertified;
+    const auto rollout_of = [&lib](int i) -> const Rollout& {
+      return i >= 0 ? lib.candidate(i) : lib.braking();
+    };
+    const auto clear = [&](int i) {
+      return cert.obstacle_margin(rollout_of(i), s.obstacles) >= 0.0;
+    };
+    const auto margin = [&](int i) {
+      return cert.certify(rollout_of(i), s.forecast, s.q.data(), s.obstacles).margin;
+    };
+    plain_into_wall += clear(a.candidate) ? 0 : 1;
+    EXPECT_DOUBLE_EQ(b.selected.margin, margin(b.candidate));
+    for (int i = -1; i < lib.size(); ++i) {
+      if (clear(i) && !clear(b.candidate)) {
+        ADD_FAILURE() << "scene " << trial << ": candidate " << i << " keeps clear of the wall";
+      }
+      if (clear(i) == clear(b.candidate)) {
+        EXPECT_LE(margin(i), b.selected.margin) << "scene " << trial;
+      }
+    }
+  }
+  EXPECT_GT(uncertified, 300);
+  EXPECT_GT(plain_into_wall, 50);  // the plain rule does run into the wall (149 of 398 here)
+}
+
 TEST(Fallback, DefaultFilterIsThePapersRule) {
   Scene s;
   s.still_pedestrian(1.9, 0.0);
@@ -497,6 +561,13 @@ TEST(ObstacleRecovery, ARolloutThatPassesThroughAWallIsNotCertified) {
   EXPECT_FALSE(rec.is_certified(through, s.forecast, s.q.data(), s.obstacles));
   EXPECT_TRUE(rec.certify(back, s.forecast, s.q.data(), s.obstacles).certified);
   EXPECT_TRUE(rec.is_certified(back, s.forecast, s.q.data(), s.obstacles));
+  // The obstacle-only margin follows the same rule.
+  EXPECT_LT(rec.obstacle_margin(through, s.obstacles), 0.0);
+  EXPECT_GE(rec.obstacle_margin(back, s.obstacles), 0.0);
+  EXPECT_EQ(rec.obstacle_margin(back, StaticObstacles{}), std::numeric_limits<double>::infinity());
+  Rollout broken = back;
+  broken.positions[3] = Vec2(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  EXPECT_EQ(rec.obstacle_margin(broken, s.obstacles), -std::numeric_limits<double>::infinity());
   // The crossing test itself: touching counts, parallel and disjoint do not.
   EXPECT_TRUE(coconav::segments_intersect(Vec2(0, 0), Vec2(1, 0), Vec2(1, -1), Vec2(1, 1)));
   EXPECT_TRUE(coconav::segments_intersect(Vec2(0, 0), Vec2(2, 0), Vec2(1, -1), Vec2(1, 1)));

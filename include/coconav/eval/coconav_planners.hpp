@@ -317,6 +317,9 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
                              : v == 1.0 ? FallbackRule::kLeastViolating
                                         : static_cast<FallbackRule>(99);
        }},
+      {"filter.static_obstacles_first", true,
+       "least-violating fallback: clear of static obstacles first: 0 no, 1 yes",
+       [](PlannerConfig& c, double v) { c.filter.static_obstacles_first = v != 0.0; }},
       {"new_track_scale", false, "per-pedestrian scale of a track observed once (>= 1; 1: off)",
        [](PlannerConfig& c, double v) { c.new_track_scale = v; }},
       {"acceleration_scale_s2pm", false,

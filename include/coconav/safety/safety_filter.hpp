@@ -79,6 +79,14 @@ struct SafetyFilterConfig {
   /// braking_continuation. Off by default (docs/guarantees.md).
   bool evasive_continuations = false;
   FallbackRule fallback = FallbackRule::kBrake;  ///< what runs when nothing is certified
+  /// With FallbackRule::kLeastViolating: a roll-out that keeps its clearance to every static
+  /// obstacle (Certifier::obstacle_margin >= 0) ranks above every one that does not, and the
+  /// margin decides within each group (the brake still wins ties). A wall or a disc is known
+  /// exactly and a contact with it is certain, while a pedestrian's calibrated set is where a
+  /// walker may be; the plain rule trades the two metre for metre and, in a walled corridor,
+  /// drives the robot into the wall (docs/results.md, "Side walls"). false (default): the plain
+  /// rule.
+  bool static_obstacles_first = false;
 };
 
 /// Everything the filter decided at one step, for logging and the ledger.
@@ -203,7 +211,16 @@ class SafetyFilter {
       // certifier's own margins (tau <= H_c): what the robot is about to run into, not the
       // continuation's long-horizon sets.
       if (config_.fallback == FallbackRule::kLeastViolating) {
-        take_least_violating(w, least);
+        if (config_.static_obstacles_first) {
+          take_least_violating_static_first(
+              w, library,
+              [&](const Rollout& z) noexcept {
+                return certifier.certify(z, forecast, q_eff, obstacles);
+              },
+              certifier, obstacles);
+        } else {
+          take_least_violating(w, least);
+        }
         select_fallback_result(w, library);
         decision_.continuation_certified = false;
         return decision_;
@@ -291,8 +308,53 @@ class SafetyFilter {
           return certify(z, library, certifier, forecast, q_eff, obstacles);
         },
         &least);
-    if (config_.fallback == FallbackRule::kLeastViolating) take_least_violating(out, least);
+    if (config_.fallback == FallbackRule::kLeastViolating) {
+      if (config_.static_obstacles_first) {
+        take_least_violating_static_first(
+            out, library,
+            [&](const Rollout& z) noexcept {
+              return certify(z, library, certifier, forecast, q_eff, obstacles);
+            },
+            certifier, obstacles);
+      } else {
+        take_least_violating(out, least);
+      }
+    }
     return out;
+  }
+
+  // SafetyFilterConfig::static_obstacles_first: an uncertified `out` (Z_br) is replaced by the
+  // library candidate of the largest (obstacle margin >= 0, margin), ranked lexicographically,
+  // when that key is larger than the brake's. Ties keep the brake; a certified `out` stays.
+  template <class CertifyFn>
+  static void take_least_violating_static_first(FallbackSelection& out,
+                                                const ContingencyLibrary<Dynamics>& library,
+                                                CertifyFn&& certify, const Certifier& certifier,
+                                                const StaticObstacles& obstacles) noexcept {
+    if (out.certificate.certified) return;
+    const auto better = [](bool clear_a, double margin_a, bool clear_b, double margin_b) {
+      return clear_a != clear_b ? clear_a : margin_a > margin_b;
+    };
+    bool best_clear = certifier.obstacle_margin(library.braking(), obstacles) >= 0.0;
+    double best_margin = out.certificate.margin;
+    int best = -1;
+    Certificate best_cert;
+    for (int i = 0; i < library.size(); ++i) {
+      const Certificate c = certify(library.candidate(i));
+      if (c.certified) continue;  // none is, when out is the brake; kept for safety
+      const bool clear = certifier.obstacle_margin(library.candidate(i), obstacles) >= 0.0;
+      if (better(clear, c.margin, best_clear, best_margin)) {
+        best = i;
+        best_clear = clear;
+        best_margin = c.margin;
+        best_cert = c;
+      }
+    }
+    if (best < 0) return;
+    out.candidate = best;
+    out.kind = library.kind(best);
+    out.certificate = best_cert;
+    out.no_certified_action = true;
   }
 
   // FallbackRule::kLeastViolating: an uncertified `out` (Z_br) is replaced by the uncertified
