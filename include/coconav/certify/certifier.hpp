@@ -281,25 +281,33 @@ class Certifier {
   /// keeps its clearance to every known obstacle, whatever the pedestrians do. +inf without
   /// obstacles; -inf when z is not a well-formed, finite roll-out or an obstacle is not finite.
   double obstacle_margin(const Rollout& z, const StaticObstacles& obstacles) const noexcept {
+    constexpr double kInvalid = -std::numeric_limits<double>::infinity();
     const int horizon = z.horizon();
-    if (horizon < 1 || static_cast<int>(z.positions.size()) != horizon + 1)
-      return -std::numeric_limits<double>::infinity();
-    for (const Vec2& p : z.positions)
-      if (!bounded(p)) return -std::numeric_limits<double>::infinity();
-    for (const DiscObstacle& d : obstacles.discs)
-      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM))
-        return -std::numeric_limits<double>::infinity();
-    for (const SegmentObstacle& s : obstacles.segments)
-      if (!bounded(s.a) || !bounded(s.b)) return -std::numeric_limits<double>::infinity();
+    if (horizon < 1 || static_cast<int>(z.positions.size()) != horizon + 1) {
+      return kInvalid;
+    }
+    for (const Vec2& p : z.positions) {
+      if (!bounded(p)) return kInvalid;
+    }
+    for (const DiscObstacle& d : obstacles.discs) {
+      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM)) {
+        return kInvalid;
+      }
+    }
+    for (const SegmentObstacle& s : obstacles.segments) {
+      if (!bounded(s.a) || !bounded(s.b)) return kInvalid;
+    }
     double best = std::numeric_limits<double>::infinity();
     const Vec2& p0 = z.positions[0];
     for (int tau = 1; tau <= horizon; ++tau) {
       const Vec2& p = z.positions[static_cast<std::size_t>(tau)];
       const Vec2& prev = z.positions[static_cast<std::size_t>(tau - 1)];
-      for (const DiscObstacle& d : obstacles.discs)
+      for (const DiscObstacle& d : obstacles.discs) {
         best = std::min(best, recovered(disc_residual(p, d), disc_residual(p0, d)));
-      for (const SegmentObstacle& s : obstacles.segments)
+      }
+      for (const SegmentObstacle& s : obstacles.segments) {
         best = std::min(best, recovered_segment(prev, p, s, p0));
+      }
     }
     return best;
   }
