@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 # Builds CoCoNav (Release) and runs the main demo: a reduced Table I of the paper (three crowd
 # flows at 4 and 12 pedestrians, CoCoNav against the baselines) in the project's own simulator,
-# writing a Markdown table and figures to results/demo/. Installs missing Debian packages first.
+# the same at 12 pedestrians in the walled corridor, writing Markdown tables and figures to
+# results/demo/. Installs missing Debian packages first.
 # Usage: scripts/demo.sh     (build dir: build/release, shared with scripts/test.sh;
 #                            COCONAV_DEMO_OUT=<dir> writes elsewhere than results/demo)
 set -euo pipefail
@@ -28,10 +29,20 @@ echo "== reduced Table I (3 flows x {4,12} pedestrians x all methods x 3 trials)
 "$build/examples/coconav_crowdnav" --scenario all --peds 4,12 --trials 3 --seed 1000 \
   --method all --threads "$jobs" --json "$out/table1.json" --csv "$out/table1.csv"
 /usr/bin/python3 scripts/make_table.py "$out/table1.json" --extras --reading > "$out/table1.md"
+echo "== the same at 12 pedestrians in the walled corridor (--side-walls): through the crowd =="
+# In the open scene nothing stops a robot from walking around the crowd area, and the composition
+# does (docs/results.md, "Side walls"); in the corridor it has to go through the crowd.
+"$build/examples/coconav_crowdnav" --scenario all --peds 12 --trials 3 --seed 1000 --side-walls \
+  --method coconav,coconav-paper,coconav-oracle,mppi,acp-mpc,st-planner --threads "$jobs" \
+  --json "$out/table1_walls.json" --quiet
+/usr/bin/python3 scripts/make_table.py "$out/table1_walls.json" --reading > "$out/table1_walls.md"
 echo "== figures: unstructured flow, 8 pedestrians, one episode per method (paper Figs. 2-3) =="
 rm -f "$out"/figures/*
 "$build/examples/coconav_crowdnav" --scenario unstructured --peds 8 --trials 1 --seed 1000 \
   --method coconav,acp-mpc,st-planner,mppi --threads "$jobs" --figures "$out/figures" --quiet
 /usr/bin/python3 scripts/plot_figures.py "$out/figures" || echo "figures: plotting failed" >&2
 cat "$out/table1.md"
-echo "wrote $out/table1.md and figures in $out/figures"
+echo
+echo "In the walled corridor (the robot's map bounds the crowd area at its sides):"
+cat "$out/table1_walls.md"
+echo "wrote $out/table1.md, $out/table1_walls.md and figures in $out/figures"
