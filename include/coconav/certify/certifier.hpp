@@ -281,22 +281,8 @@ class Certifier {
   /// keeps its clearance to every known obstacle, whatever the pedestrians do. +inf without
   /// obstacles; -inf when z is not a well-formed, finite roll-out or an obstacle is not finite.
   double obstacle_margin(const Rollout& z, const StaticObstacles& obstacles) const noexcept {
-    constexpr double kInvalid = -std::numeric_limits<double>::infinity();
+    if (!valid_geometry(z, obstacles)) return -std::numeric_limits<double>::infinity();
     const int horizon = z.horizon();
-    if (horizon < 1 || static_cast<int>(z.positions.size()) != horizon + 1) {
-      return kInvalid;
-    }
-    for (const Vec2& p : z.positions) {
-      if (!bounded(p)) return kInvalid;
-    }
-    for (const DiscObstacle& d : obstacles.discs) {
-      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM)) {
-        return kInvalid;
-      }
-    }
-    for (const SegmentObstacle& s : obstacles.segments) {
-      if (!bounded(s.a) || !bounded(s.b)) return kInvalid;
-    }
     double best = std::numeric_limits<double>::infinity();
     const Vec2& p0 = z.positions[0];
     for (int tau = 1; tau <= horizon; ++tau) {
@@ -381,14 +367,25 @@ class Certifier {
     return std::abs(p.x()) <= kMaxCoordinateM && std::abs(p.y()) <= kMaxCoordinateM;
   }
 
-  bool valid_input(const Rollout& z, const Forecast& forecast, const double* q_eff,
-                   const StaticObstacles& obstacles) const noexcept {
+  // The roll-out is well formed with bounded positions, and every obstacle is bounded.
+  static bool valid_geometry(const Rollout& z, const StaticObstacles& obstacles) noexcept {
     const int horizon = z.horizon();
     if (horizon < 1 || z.positions.size() != static_cast<std::size_t>(horizon) + 1) return false;
-    if (forecast.horizon() != horizon || q_eff == nullptr) return false;
-    if (!z.all_finite()) return false;  // a NaN control would be executed if certified
     for (const Vec2& p : z.positions)
       if (!bounded(p)) return false;
+    for (const DiscObstacle& d : obstacles.discs)
+      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM)) return false;
+    for (const SegmentObstacle& s : obstacles.segments)
+      if (!bounded(s.a) || !bounded(s.b)) return false;
+    return true;
+  }
+
+  bool valid_input(const Rollout& z, const Forecast& forecast, const double* q_eff,
+                   const StaticObstacles& obstacles) const noexcept {
+    if (!valid_geometry(z, obstacles)) return false;
+    const int horizon = z.horizon();
+    if (forecast.horizon() != horizon || q_eff == nullptr) return false;
+    if (!z.all_finite()) return false;  // a NaN control would be executed if certified
     for (int tau = 1; tau <= horizon; ++tau) {
       const double q = q_eff[tau - 1];
       if (std::isnan(q) || q < 0.0) return false;
@@ -401,10 +398,6 @@ class Certifier {
       for (int tau = 1; tau <= horizon; ++tau)
         if (!bounded(forecast.at(j, tau))) return false;
     }
-    for (const DiscObstacle& d : obstacles.discs)
-      if (!bounded(d.center) || !(d.radius_m >= 0.0 && d.radius_m <= kMaxCoordinateM)) return false;
-    for (const SegmentObstacle& s : obstacles.segments)
-      if (!bounded(s.a) || !bounded(s.b)) return false;
     return true;
   }
 

@@ -211,16 +211,12 @@ class SafetyFilter {
       // certifier's own margins (tau <= H_c): what the robot is about to run into, not the
       // continuation's long-horizon sets.
       if (config_.fallback == FallbackRule::kLeastViolating) {
-        if (config_.static_obstacles_first) {
-          take_least_violating_static_first(
-              w, library,
-              [&](const Rollout& z) noexcept {
-                return certifier.certify(z, forecast, q_eff, obstacles);
-              },
-              certifier, obstacles);
-        } else {
-          take_least_violating(w, least);
-        }
+        take_least_violating(
+            w, least, library,
+            [&](const Rollout& z) noexcept {
+              return certifier.certify(z, forecast, q_eff, obstacles);
+            },
+            certifier, obstacles);
         select_fallback_result(w, library);
         decision_.continuation_certified = false;
         return decision_;
@@ -309,18 +305,29 @@ class SafetyFilter {
         },
         &least);
     if (config_.fallback == FallbackRule::kLeastViolating) {
-      if (config_.static_obstacles_first) {
-        take_least_violating_static_first(
-            out, library,
-            [&](const Rollout& z) noexcept {
-              return certify(z, library, certifier, forecast, q_eff, obstacles);
-            },
-            certifier, obstacles);
-      } else {
-        take_least_violating(out, least);
-      }
+      take_least_violating(
+          out, least, library,
+          [&](const Rollout& z) noexcept {
+            return certify(z, library, certifier, forecast, q_eff, obstacles);
+          },
+          certifier, obstacles);
     }
     return out;
+  }
+
+  // FallbackRule::kLeastViolating, by SafetyFilterConfig::static_obstacles_first: `least` (the
+  // largest-margin uncertified candidate, found with the same `certify`) for the plain rule, or
+  // the ranking with static obstacles first.
+  template <class CertifyFn>
+  void take_least_violating(FallbackSelection& out, const FallbackSelection& least,
+                            const ContingencyLibrary<Dynamics>& library, CertifyFn&& certify,
+                            const Certifier& certifier,
+                            const StaticObstacles& obstacles) const noexcept {
+    if (config_.static_obstacles_first) {
+      take_least_violating_static_first(out, library, certify, certifier, obstacles);
+    } else {
+      take_least_violating(out, least);
+    }
   }
 
   // SafetyFilterConfig::static_obstacles_first: an uncertified `out` (Z_br) is replaced by the
@@ -341,7 +348,7 @@ class SafetyFilter {
     Certificate best_cert;
     for (int i = 0; i < library.size(); ++i) {
       const Certificate c = certify(library.candidate(i));
-      if (c.certified) continue;  // none is, when out is the brake; kept for safety
+      if (c.certified) continue;  // cannot happen: `out` is uncertified only when none is
       const bool clear = certifier.obstacle_margin(library.candidate(i), obstacles) >= 0.0;
       if (better(clear, c.margin, best_clear, best_margin)) {
         best = i;
