@@ -30,7 +30,14 @@ using Planner = coconav::CoCoNavPlanner<coconav::Unicycle>;
 
 constexpr int kWarmupCycles = 50;
 
-enum class Variant { kComposition, kShapedPenalty, kPaper, kEvasiveContinuations, kUnscaled };
+enum class Variant {
+  kComposition,
+  kShapedPenalty,
+  kPaper,
+  kEvasiveContinuations,
+  kUnscaled,
+  kLattice
+};
 
 coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
                                             Variant variant = Variant::kComposition) {
@@ -42,6 +49,10 @@ coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
   }
   if (variant == Variant::kEvasiveContinuations) cfg.filter.evasive_continuations = true;
   if (variant == Variant::kUnscaled) cfg.acceleration_scale_s2pm = 0.0;  // every scale 1
+  if (variant == Variant::kLattice) {  // the MPC's lattice of initial guesses: 3^4 two-phase
+    cfg.mpc.lattice_levels = 3;
+    cfg.mpc.lattice_split_steps = 4;
+  }
   cfg.horizon = horizon;
   cfg.max_pedestrians = 128;  // track capacity above the largest crowd: no overflow exceptions
   if (!default_budget) {
@@ -137,6 +148,13 @@ BENCHMARK(BM_CycleEvasiveContinuations)
 // The composition without per-pedestrian scales (as before they were adopted).
 void BM_CycleUnscaled(benchmark::State& state) { run_cycles(state, false, Variant::kUnscaled); }
 BENCHMARK(BM_CycleUnscaled)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
+    ->Unit(benchmark::kMicrosecond);
+
+// The MPC with the lattice of initial guesses (SoftMpcConfig::lattice_levels).
+void BM_CycleLattice(benchmark::State& state) { run_cycles(state, false, Variant::kLattice); }
+BENCHMARK(BM_CycleLattice)
     ->ArgNames({"peds", "horizon"})
     ->Args({12, 12})
     ->Unit(benchmark::kMicrosecond);

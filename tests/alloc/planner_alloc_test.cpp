@@ -138,15 +138,21 @@ class Crowd {
 // `evasive`: the measured option SafetyFilterConfig::evasive_continuations on top of the
 // defaults (its continuations reuse the filter's scratch roll-out). `unscaled`: the defaults
 // without per-pedestrian scales (PlannerConfig::acceleration_scale_s2pm = 0, the paper's).
-int run(bool evasive, bool unscaled = false) {
+// `lattice`: the MPC's lattice of initial guesses (SoftMpcConfig::lattice_levels).
+int run(bool evasive, bool unscaled = false, bool lattice = false) {
   using Planner = CoCoNavPlanner<Unicycle>;
   g_backtrace = std::getenv("COCONAV_ALLOC_BACKTRACE") != nullptr;
   const Unicycle robot;
   PlannerConfig cfg;  // defaults: H = 12, 64 tracks, 150 us MPC budget, 50 ms deadline
   cfg.filter.evasive_continuations = evasive;
   if (unscaled) cfg.acceleration_scale_s2pm = 0.0;
-  std::printf("%s%s\n", evasive ? "defaults + evasive continuations" : "defaults",
-              unscaled ? " without pedestrian scales" : "");
+  if (lattice) {
+    cfg.mpc.lattice_levels = 3;
+    cfg.mpc.lattice_split_steps = 4;
+  }
+  std::printf("%s%s%s\n", evasive ? "defaults + evasive continuations" : "defaults",
+              unscaled ? " without pedestrian scales" : "",
+              lattice ? " + MPC lattice of initial guesses" : "");
   Planner planner(robot, ConstantVelocityPredictor{}, cfg);
   Crowd crowd(40);
   std::vector<PedestrianObservation> seen;
@@ -254,4 +260,7 @@ int run(bool evasive, bool unscaled = false) {
 }  // namespace
 }  // namespace coconav
 
-int main() { return coconav::run(false) | coconav::run(true) | coconav::run(false, true); }
+int main() {
+  return coconav::run(false) | coconav::run(true) | coconav::run(false, true) |
+         coconav::run(false, false, true);
+}

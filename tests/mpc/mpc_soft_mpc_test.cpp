@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "coconav/models/double_integrator.hpp"
@@ -510,6 +511,74 @@ TEST(SoftMpc, KeepsTheNearestPedestriansBeyondTheCap) {
   EXPECT_EQ(wo, 0.0);
 }
 
+// Warm start straight ahead at 0.8 m/s, then a row of three walkers 3 m ahead walking at the
+// robot at 1.2 m/s. Returns the final cost of the second solve and whether it started from the
+// lattice.
+std::pair<double, bool> head_on_row_cost(int lattice_levels, Rollout* z = nullptr) {
+  const Unicycle uni;
+  SoftMpcConfig cfg = crossing_config(MpcBackend::kTiny);
+  cfg.lattice_levels = lattice_levels;
+  cfg.lattice_split_steps = 4;
+  SoftMpc<Unicycle> mpc(uni, cfg);
+  const MpcReference ref{Vec2(8.0, 0.0), 0.8};
+  const std::vector<double> q(kH, 0.1);
+  const double x0[5] = {0, 0, 0, 0.8, 0};
+  EXPECT_TRUE(mpc.solve(x0, ref, Forecast(kH, 1), q.data(), StaticObstacles{}).usable);
+  // In an empty scene the warm start is the optimum: no lattice sequence (speeds 0, 0.5 and
+  // 1 m/s) beats cruising at the reference speed.
+  const MpcReport& free = mpc.solve(x0, ref, Forecast(kH, 1), q.data(), StaticObstacles{});
+  EXPECT_TRUE(free.warm_started);
+  EXPECT_FALSE(free.lattice_selected);
+  Forecast f(kH, 4);
+  for (int w = 0; w < 3; ++w) {
+    const int j = f.add(w + 1, 0.25);
+    for (int tau = 1; tau <= kH; ++tau)
+      f.at(j, tau) = Vec2(3.0 - 1.2 * 0.2 * tau, 0.1 + 0.55 * (w - 1));
+  }
+  const double x1[5] = {0.16, 0, 0, 0.8, 0};
+  const MpcReport& rep = mpc.solve(x1, ref, f, q.data(), StaticObstacles{});
+  EXPECT_TRUE(rep.usable) << to_string(rep.status);
+  EXPECT_EQ(rep.warm_started, !rep.lattice_selected);
+  if (z != nullptr) *z = mpc.rollout();
+  return {rep.final_cost, rep.lattice_selected};
+}
+
+TEST(SoftMpc, LatticeOfInitialGuessesLeavesALocalMinimum) {
+  const auto [warm_only, warm_selected] = head_on_row_cost(0);
+  EXPECT_FALSE(warm_selected);
+  Rollout z;
+  const auto [lattice, selected] = head_on_row_cost(3, &z);
+  EXPECT_TRUE(selected);
+  // Measured: 1441 from the warm start, 774 from the lattice (the warm start brakes in front
+  // of the row; the lattice turns away and passes it).
+  EXPECT_LT(lattice, 0.8 * warm_only);
+  // The result is still a roll-out of commands inside the box.
+  const Unicycle uni;
+  EXPECT_GE(z.controls.row(0).minCoeff(), 0.0);
+  EXPECT_LE(z.controls.row(0).maxCoeff(), 1.0);
+  EXPECT_LE(z.controls.row(1).cwiseAbs().maxCoeff(), 1.0);
+  Rollout again;
+  again.resize(kH, 5, 2);
+  ASSERT_TRUE(rollout(uni, z.states.col(0).data(), z.controls, again));
+  EXPECT_EQ((again.states - z.states).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(SoftMpc, LatticeSizeIsCheckedAtConstruction) {
+  SoftMpcConfig cfg = crossing_config(MpcBackend::kTiny);
+  cfg.lattice_levels = 9;
+  cfg.lattice_split_steps = 0;  // 81 constant sequences
+  EXPECT_NO_THROW(SoftMpc<Unicycle>(Unicycle{}, cfg));
+  cfg.lattice_split_steps = 4;  // 9^4 = 6561 two-phase sequences
+  try {
+    SoftMpc<Unicycle> mpc(Unicycle{}, cfg);
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "SoftMpcConfig::lattice_levels");
+  }
+  cfg.lattice_split_steps = kH;  // one phase again: a split at or past the horizon
+  EXPECT_NO_THROW(SoftMpc<Unicycle>(Unicycle{}, cfg));
+}
+
 TEST(SoftMpcConfig, ValidateNamesTheField) {
   const auto field_of = [](const SoftMpcConfig& c) {
     try {
@@ -546,6 +615,14 @@ TEST(SoftMpcConfig, ValidateNamesTheField) {
   c = SoftMpcConfig{};
   c.weights.pedestrian = std::nan("");
   EXPECT_EQ(field_of(c), "MpcWeights::pedestrian");
+  c = SoftMpcConfig{};
+  c.lattice_levels = 1;
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::lattice_levels");
+  c.lattice_levels = 10;
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::lattice_levels");
+  c.lattice_levels = 3;
+  c.lattice_split_steps = -1;
+  EXPECT_EQ(field_of(c), "SoftMpcConfig::lattice_split_steps");
   c = SoftMpcConfig{};
   c.time_budget_s = 0.0;
   EXPECT_EQ(field_of(c), "SoftMpcConfig::time_budget_s");

@@ -340,6 +340,10 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        [](PlannerConfig& c, double v) { c.mpc.goal_slowdown_radius_m = v; }},
       {"nominal_restarts", true, "re-solves of the MPC from the selected contingency (0 or 1)",
        [](PlannerConfig& c, double v) { c.nominal_restarts = static_cast<int>(v); }},
+      {"mpc.lattice_levels", true, "MPC lattice of initial guesses, levels per control (0: off)",
+       [](PlannerConfig& c, double v) { c.mpc.lattice_levels = static_cast<int>(v); }},
+      {"mpc.lattice_split_steps", true, "steps of the first phase of the lattice guesses",
+       [](PlannerConfig& c, double v) { c.mpc.lattice_split_steps = static_cast<int>(v); }},
   };
   return keys;
 }

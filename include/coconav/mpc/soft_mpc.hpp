@@ -104,6 +104,21 @@ struct SoftMpcConfig {
   /// farther away at every step, on top of margin_buffer_m. 0 (default): off.
   double closing_margin_s = 0.0;
   double goal_slowdown_radius_m = 1.0;  ///< v_ref = v_des min(1, ||goal - p_0|| / radius)
+  /// Lattice of initial guesses, levels per control dimension, 0 (off) or in [2, 9]. Before
+  /// each solve the objective is evaluated on the control sequences of a lattice: each control
+  /// dimension takes `lattice_levels` values evenly spaced over its box [control_lower,
+  /// control_upper], held for the first `lattice_split_steps` steps and then switched to a
+  /// second lattice command (two-phase sequences; with lattice_split_steps = 0 or >= horizon, one
+  /// command held over the whole horizon). When the sequence of lowest cost costs less than the
+  /// warm start, Levenberg-Marquardt starts from it instead: a local solver started only from
+  /// the warm start stays on one side of a pedestrian, in one gap of a flow and at one speed
+  /// profile. Costs levels^nu (constant) or levels^(2 nu) (two-phase) objective evaluations per
+  /// solve, no allocation. Dimensions without a finite box use 0. 0 (default): warm start only
+  /// (the paper). With exact forecasts, 3 levels and 4 split steps cut the collisions of the
+  /// composition by half or more (docs/results.md, "Lattice of initial guesses").
+  int lattice_levels = 0;
+  /// Steps of the first phase of the lattice sequences, >= 0 (0: constant sequences only).
+  int lattice_split_steps = 0;
   MpcWeights weights;
   MpcBackend backend = MpcBackend::kTiny;
   int max_iterations = 20;  ///< Levenberg-Marquardt steps per solve
@@ -155,6 +170,10 @@ struct SoftMpcConfig {
     weights.validate();
     detail::require(backend == MpcBackend::kTiny || backend == MpcBackend::kProblem,
                     "SoftMpcConfig::backend", "unknown backend");
+    detail::require(lattice_levels == 0 || (lattice_levels >= 2 && lattice_levels <= 9),
+                    "SoftMpcConfig::lattice_levels", "must be 0 (off) or in [2, 9]");
+    detail::require(lattice_split_steps >= 0, "SoftMpcConfig::lattice_split_steps",
+                    "must be >= 0");
     detail::require(max_iterations >= 1, "SoftMpcConfig::max_iterations", "must be >= 1");
     detail::require(time_budget_s > 0.0, "SoftMpcConfig::time_budget_s",
                     "must be > 0 (+inf for no budget)");
@@ -215,6 +234,8 @@ struct MpcReport {
   int pedestrians_ignored = 0;              ///< tracks beyond max_pedestrians (farthest first)
   int obstacles_ignored = 0;                ///< discs + segments beyond max_discs / max_segments
   bool warm_started = false;                ///< initial guess was the shifted previous solution
+  /// The result came from the lattice guess (SoftMpcConfig::lattice_levels), not the warm start.
+  bool lattice_selected = false;
 };
 
 /// The cost terms, in row order of the stacked residual vector.
@@ -1043,6 +1064,18 @@ class SoftMpc {
     }
     u_.assign(static_cast<std::size_t>(n_), 0.0);
     warm_.assign(static_cast<std::size_t>(n_), 0.0);
+    if (config.lattice_levels > 0) {
+      const int split = config.lattice_split_steps;
+      const int phases = split > 0 && split < horizon_ ? 2 : 1;
+      lattice_count_ = 1;
+      for (int i = 0; i < phases * kNu; ++i) {
+        lattice_count_ *= config.lattice_levels;
+        detail::require(lattice_count_ <= kMaxLatticeGuesses, "SoftMpcConfig::lattice_levels",
+                        "gives more than 4096 lattice guesses (levels^(nu x phases))");
+      }
+      lattice_u_.assign(static_cast<std::size_t>(n_), 0.0);
+      lattice_best_.assign(static_cast<std::size_t>(n_), 0.0);
+    }
     rollout_.resize(horizon_, kNx, kNu);
     if (config.backend == MpcBackend::kTiny) {
       tiny_ = detail::make_tiny_backend<Objective, kNu>(horizon_, objective_.num_residuals());
@@ -1124,6 +1157,21 @@ class SoftMpc {
       report_.solve_time_s = seconds_since(start);
       return report_;
     }
+    // Lattice: start from the lattice sequence of lowest cost when it is below the cost of the
+    // warm start (one Levenberg-Marquardt run either way).
+    if (lattice_count_ > 0 && u_init == nullptr && best_lattice_guess()) {
+      double* r = residual_scratch();
+      double warm_cost = std::numeric_limits<double>::infinity();
+      if (objective_.evaluate(u_.data(), r, nullptr)) {
+        warm_cost = 0.0;
+        for (int i = 0; i < objective_.num_residuals(); ++i) warm_cost += 0.5 * r[i] * r[i];
+      }
+      if (lattice_best_cost_ < warm_cost) {
+        std::copy(lattice_best_.begin(), lattice_best_.end(), u_.begin());
+        report_.lattice_selected = true;
+        report_.warm_started = false;
+      }
+    }
     const detail::BackendResult res =
         tiny_ ? tiny_->run(objective_, box_, u_.data(), objective_.config(), start)
               : problem_->run(u_.data(), objective_.config(), start);
@@ -1180,6 +1228,49 @@ class SoftMpc {
   void force_failure_for_testing(bool enabled) noexcept { forced_failure_ = enabled; }
 
  private:
+  static constexpr long kMaxLatticeGuesses = 4096;
+
+  /// Evaluates the objective on every lattice sequence and leaves the one of lowest cost in
+  /// lattice_best_. False when none is finite.
+  bool best_lattice_guess() noexcept {
+    const SoftMpcConfig& cfg = objective_.config();
+    const int levels = cfg.lattice_levels;
+    const int split = cfg.lattice_split_steps;
+    const bool two_phase = split > 0 && split < horizon_;
+    double best = std::numeric_limits<double>::infinity();
+    double* r = residual_scratch();
+    const int nr = objective_.num_residuals();
+    for (long g = 0; g < lattice_count_; ++g) {
+      long code = g;
+      std::array<double, 2 * kNu> cmd{};
+      for (int d = 0; d < (two_phase ? 2 : 1) * kNu; ++d) {
+        const int level = static_cast<int>(code % levels);
+        code /= levels;
+        const std::size_t k = static_cast<std::size_t>(d % kNu);
+        cmd[static_cast<std::size_t>(d)] =
+            box_.bounded[k]
+                ? lower_[k] + (upper_[k] - lower_[k]) * level / static_cast<double>(levels - 1)
+                : 0.0;
+      }
+      for (int t = 0; t < horizon_; ++t) {
+        const int phase = two_phase && t >= split ? 1 : 0;
+        for (int i = 0; i < kNu; ++i) {
+          lattice_u_[detail::flat_index(kNu, t, i)] =
+              cmd[static_cast<std::size_t>(phase * kNu + i)];
+        }
+      }
+      if (!objective_.evaluate(lattice_u_.data(), r, nullptr)) continue;
+      double cost = 0.0;
+      for (int i = 0; i < nr; ++i) cost += 0.5 * r[i] * r[i];
+      if (cost < best) {
+        best = cost;
+        std::copy(lattice_u_.begin(), lattice_u_.end(), lattice_best_.begin());
+      }
+    }
+    lattice_best_cost_ = best;
+    return std::isfinite(best);
+  }
+
   static double seconds_since(std::chrono::steady_clock::time_point t0) noexcept {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -1194,6 +1285,9 @@ class SoftMpc {
   std::vector<double> lower_, upper_;
   detail::BoxMap box_;
   std::vector<double> u_, warm_;
+  long lattice_count_ = 0;                       // lattice guesses per solve (0: off)
+  double lattice_best_cost_ = 0.0;
+  std::vector<double> lattice_u_, lattice_best_;  // candidate and best lattice sequence
   std::vector<double> residuals_ =
       std::vector<double>(static_cast<std::size_t>(objective_.num_residuals()));
   std::array<double, kNu> last_{};
