@@ -549,8 +549,8 @@ TEST(SoftMpc, LatticeOfInitialGuessesLeavesALocalMinimum) {
   Rollout z;
   const auto [lattice, selected] = head_on_row_cost(3, &z);
   EXPECT_TRUE(selected);
-  // Measured: 1441 from the warm start, 774 from the lattice (the warm start brakes in front
-  // of the row; the lattice turns away and passes it).
+  // Measured: 1441 from the warm start, 774 from the lattice (from the warm start the plan
+  // slows and drives on into the row; from the lattice it turns out of the row's path).
   EXPECT_LT(lattice, 0.8 * warm_only);
   // The result is still a roll-out of commands inside the box.
   const Unicycle uni;
