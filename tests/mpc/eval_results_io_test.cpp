@@ -36,6 +36,7 @@ ev::EpisodeResult tricky_episode(std::uint64_t seed) {
   e.seed = seed;
   e.success = true;
   e.collision = true;
+  e.crowd_contact = true;
   e.time_s = 0.1 + 0.2;  // 0.30000000000000004
   e.path_length_m = 1.0 / 3.0;
   e.min_clearance_m = -0.0;
@@ -85,6 +86,7 @@ void expect_same(const ev::EpisodeResult& a, const ev::EpisodeResult& b) {
   EXPECT_EQ(a.timeout, b.timeout);
   EXPECT_EQ(a.collision, b.collision);
   EXPECT_EQ(a.obstacle_collision, b.obstacle_collision);
+  EXPECT_EQ(a.crowd_contact, b.crowd_contact);
   EXPECT_EQ(a.planner_error, b.planner_error);
   const std::initializer_list<std::pair<double, double>> doubles = {
       {a.time_s, b.time_s},

@@ -371,6 +371,32 @@ TEST(Runner, TimeoutAndPlannerError) {
   EXPECT_EQ(t.steps, 3);
 }
 
+TEST(Metrics, CrowdContactIsTwoPedestriansTouching) {
+  ev::EpisodeMetrics m(0.35);
+  ev::EpisodeResult r;
+  const StaticObstacles none;
+  // Radii 0.25 and 0.3: contact below a centre distance of 0.55 m. The robot is far away.
+  std::vector<PedestrianObservation> peds = {{1, Vec2(0.0, 0.0), 0.25},
+                                             {2, Vec2(0.56, 0.0), 0.3},
+                                             {3, Vec2(5.0, 0.0), 0.25}};
+  m.substep(Vec2(0, 10), peds, none, r);
+  EXPECT_FALSE(r.crowd_contact);
+  peds[1].position = Vec2(0.0, 0.54);
+  m.substep(Vec2(0, 10), peds, none, r);
+  EXPECT_TRUE(r.crowd_contact);
+  EXPECT_FALSE(r.collision);  // the robot touched nobody
+  // A later sub-step without contact does not clear it; the summary counts the episode.
+  peds[1].position = Vec2(3.0, 0.0);
+  m.substep(Vec2(0, 10), peds, none, r);
+  EXPECT_TRUE(r.crowd_contact);
+  ev::EpisodeResult clean;
+  m.substep(Vec2(0, 10), peds, none, clean);
+  EXPECT_FALSE(clean.crowd_contact);
+  const ev::RunSummary s = ev::summarize({&r, &clean});
+  EXPECT_DOUBLE_EQ(s.CR_crowd, 0.5);
+  EXPECT_DOUBLE_EQ(s.CR, 0.0);
+}
+
 TEST(Metrics, HandMadeTrace) {
   ev::EpisodeMetrics m(0.35);
   ev::EpisodeResult r;

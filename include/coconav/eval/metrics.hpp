@@ -75,6 +75,9 @@ struct EpisodeResult {
   bool collision_active = false;
   double first_contact_speed_mps = std::numeric_limits<double>::quiet_NaN();
   bool obstacle_collision = false;  ///< any robot-obstacle contact
+  /// Two pedestrians came into contact (centre distance below the sum of their radii) at some
+  /// sub-step: the crowd model's (or the recording's) own contacts, a reference for CR.
+  bool crowd_contact = false;
   bool planner_error = false;       ///< plan() threw; the episode counts as a failure
   double time_s = 0.0;              ///< time at the end of the episode (goal time on success)
   double path_length_m = 0.0;
@@ -148,6 +151,15 @@ class EpisodeMetrics {
       o_min = std::min(o_min, distance_to_segment(p, s.a, s.b) - robot_radius_m_);
     r.min_obstacle_clearance_m = std::min(r.min_obstacle_clearance_m, o_min);
     if (o_min < 0.0) r.obstacle_collision = true;
+    for (std::size_t a = 0; a < peds.size() && !r.crowd_contact; ++a) {
+      for (std::size_t b = a + 1; b < peds.size(); ++b) {
+        const double reach = peds[a].radius_m + peds[b].radius_m;
+        if ((peds[a].position - peds[b].position).squaredNorm() < reach * reach) {
+          r.crowd_contact = true;
+          break;
+        }
+      }
+    }
     return c_min;
   }
 
@@ -265,6 +277,10 @@ struct RunSummary {
   std::uint64_t seed = 0;  ///< smallest episode seed (= the base seed S)
   int trials = 0;
   double SR = 0.0, CR = 0.0, CR_obstacle = 0.0, timeout_rate = 0.0;
+  /// Episodes in which two pedestrians touched each other (EpisodeResult::crowd_contact): how
+  /// often the crowd itself collides, robot or not. A robot-aware crowd treats the robot as one
+  /// more pedestrian, so its walkers run into the robot as they run into each other.
+  double CR_crowd = 0.0;
   /// CR split by the robot's speed at the episode's first contact: CR_active (> 0.1 m/s, the
   /// robot ran into someone) + CR_passive (stopped or nearly so, walked into) = CR.
   double CR_active = 0.0, CR_passive = 0.0;
@@ -306,7 +322,7 @@ inline RunSummary summarize(const std::vector<const EpisodeResult*>& eps) {
   s.seed = eps.front()->seed;
   s.trials = static_cast<int>(eps.size());
   std::vector<double> md, nt, pl, nt_all, pl_all, viol, bound, nocert, p99;
-  int succ = 0, coll = 0, coll_active = 0, ocoll = 0, tout = 0;
+  int succ = 0, coll = 0, coll_active = 0, ocoll = 0, tout = 0, ccoll = 0;
   std::vector<std::vector<double>> stats[4];  // q_med, q_p90, e_med, e_p90: [tau][episode]
   std::int64_t steps = 0, modes[4] = {0, 0, 0, 0}, ncount = 0, bcount = 0, sub = 0, inti = 0,
                pers = 0, soc = 0;
@@ -318,6 +334,7 @@ inline RunSummary summarize(const std::vector<const EpisodeResult*>& eps) {
     coll += e->collision;
     coll_active += e->collision && e->collision_active;
     ocoll += e->obstacle_collision;
+    ccoll += e->crowd_contact;
     if (!e->stat_taus.empty()) {
       if (s.stat_taus.empty()) s.stat_taus = e->stat_taus;
       const std::vector<double>* src[4] = {&e->q_eff_median, &e->q_eff_p90, &e->err_median,
@@ -366,6 +383,7 @@ inline RunSummary summarize(const std::vector<const EpisodeResult*>& eps) {
   s.CR_active = coll_active / n;
   s.CR_passive = (coll - coll_active) / n;
   s.CR_obstacle = ocoll / n;
+  s.CR_crowd = ccoll / n;
   std::vector<double>* dst[4] = {&s.q_eff_median, &s.q_eff_p90, &s.err_median, &s.err_p90};
   for (int m = 0; m < 4; ++m) {
     for (const std::vector<double>& v : stats[m]) dst[m]->push_back(mean_std(v).mean);

@@ -330,6 +330,7 @@ inline Json run_to_json_value(const RunSummary& r) {
   o["PL_all_mean"] = r.PL_all.mean;
   o["PL_all_std"] = r.PL_all.stddev;
   o["CR_obstacle"] = r.CR_obstacle;
+  o["CR_crowd"] = r.CR_crowd;
   o["timeout_rate"] = r.timeout_rate;
   o["planner_errors"] = r.planner_errors;
   o["violation_rate"] = r.violation_rate;
@@ -376,6 +377,7 @@ inline Json episode_to_json_value(const EpisodeResult& e) {
   o["collision_active"] = e.collision_active;
   o["first_contact_speed_mps"] = e.first_contact_speed_mps;  // NaN (no contact): null
   o["obstacle_collision"] = e.obstacle_collision;
+  o["crowd_contact"] = e.crowd_contact;
   o["planner_error"] = e.planner_error;
   o["time_s"] = e.time_s;
   o["path_length_m"] = e.path_length_m;
@@ -449,6 +451,7 @@ inline EpisodeResult episode_from_json(const Json& v, const std::string& pointer
   if (f.has("first_contact_speed_mps"))
     e.first_contact_speed_mps = f.number("first_contact_speed_mps");
   e.obstacle_collision = f.boolean("obstacle_collision");
+  if (f.has("crowd_contact")) e.crowd_contact = f.boolean("crowd_contact");
   e.planner_error = f.boolean("planner_error");
   // Infinite minima (no pedestrian or obstacle ever) are written as null and read back as +inf.
   auto minimum = [&](const char* k) {
