@@ -376,9 +376,8 @@ TEST(Metrics, CrowdContactIsTwoPedestriansTouching) {
   ev::EpisodeResult r;
   const StaticObstacles none;
   // Radii 0.25 and 0.3: contact below a centre distance of 0.55 m. The robot is far away.
-  std::vector<PedestrianObservation> peds = {{1, Vec2(0.0, 0.0), 0.25},
-                                             {2, Vec2(0.56, 0.0), 0.3},
-                                             {3, Vec2(5.0, 0.0), 0.25}};
+  std::vector<PedestrianObservation> peds = {
+      {1, Vec2(0.0, 0.0), 0.25}, {2, Vec2(0.56, 0.0), 0.3}, {3, Vec2(5.0, 0.0), 0.25}};
   m.substep(Vec2(0, 10), peds, none, r);
   EXPECT_FALSE(r.crowd_contact);
   peds[1].position = Vec2(0.0, 0.54);

@@ -78,8 +78,8 @@ struct EpisodeResult {
   /// Two pedestrians came into contact (centre distance below the sum of their radii) at some
   /// sub-step: the crowd model's (or the recording's) own contacts, a reference for CR.
   bool crowd_contact = false;
-  bool planner_error = false;       ///< plan() threw; the episode counts as a failure
-  double time_s = 0.0;              ///< time at the end of the episode (goal time on success)
+  bool planner_error = false;  ///< plan() threw; the episode counts as a failure
+  double time_s = 0.0;         ///< time at the end of the episode (goal time on success)
   double path_length_m = 0.0;
   double min_clearance_m = std::numeric_limits<double>::infinity();  ///< MD (surface)
   double min_obstacle_clearance_m = std::numeric_limits<double>::infinity();

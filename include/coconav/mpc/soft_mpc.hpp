@@ -172,8 +172,7 @@ struct SoftMpcConfig {
                     "SoftMpcConfig::backend", "unknown backend");
     detail::require(lattice_levels == 0 || (lattice_levels >= 2 && lattice_levels <= 9),
                     "SoftMpcConfig::lattice_levels", "must be 0 (off) or in [2, 9]");
-    detail::require(lattice_split_steps >= 0, "SoftMpcConfig::lattice_split_steps",
-                    "must be >= 0");
+    detail::require(lattice_split_steps >= 0, "SoftMpcConfig::lattice_split_steps", "must be >= 0");
     detail::require(max_iterations >= 1, "SoftMpcConfig::max_iterations", "must be >= 1");
     detail::require(time_budget_s > 0.0, "SoftMpcConfig::time_budget_s",
                     "must be > 0 (+inf for no budget)");
@@ -1285,7 +1284,7 @@ class SoftMpc {
   std::vector<double> lower_, upper_;
   detail::BoxMap box_;
   std::vector<double> u_, warm_;
-  long lattice_count_ = 0;                       // lattice guesses per solve (0: off)
+  long lattice_count_ = 0;  // lattice guesses per solve (0: off)
   double lattice_best_cost_ = 0.0;
   std::vector<double> lattice_u_, lattice_best_;  // candidate and best lattice sequence
   std::vector<double> residuals_ =
