@@ -1241,7 +1241,7 @@ class SoftMpc {
     const int nr = objective_.num_residuals();
     for (long g = 0; g < lattice_count_; ++g) {
       long code = g;
-      std::array<double, 2 * kNu> cmd{};
+      std::array<double, static_cast<std::size_t>(2) * kNu> cmd{};
       for (int d = 0; d < (two_phase ? 2 : 1) * kNu; ++d) {
         const int level = static_cast<int>(code % levels);
         code /= levels;
@@ -1254,8 +1254,7 @@ class SoftMpc {
       for (int t = 0; t < horizon_; ++t) {
         const int phase = two_phase && t >= split ? 1 : 0;
         for (int i = 0; i < kNu; ++i) {
-          lattice_u_[detail::flat_index(kNu, t, i)] =
-              cmd[static_cast<std::size_t>(phase * kNu + i)];
+          lattice_u_[detail::flat_index(kNu, t, i)] = cmd[detail::flat_index(kNu, phase, i)];
         }
       }
       if (!objective_.evaluate(lattice_u_.data(), r, nullptr)) continue;
