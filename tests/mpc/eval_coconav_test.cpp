@@ -125,6 +125,33 @@ TEST(EvalCoCoNav, OracleForecastsAreExactInRobotBlindCrowds) {
   EXPECT_EQ(r.collision_active && !r.collision, false);
 }
 
+// oracle_error_fraction f: the oracle's forecast is truth + f (constant velocity - truth).
+TEST(EvalCoCoNav, OracleErrorFractionScalesTheForecastError) {
+  coconav::TrackHistory tracks(coconav::TrackHistoryConfig{});
+  for (int k = 0; k < 3; ++k) {  // walking +x at 1 m per step
+    tracks.update(k, {coconav::PedestrianObservation{7, coconav::Vec2(k, 0.0), 0.25}});
+  }
+  coconav::ConstantVelocityConfig cv;
+  cv.horizon = 2;
+  coconav::eval::EvalPredictor predictor(cv, coconav::eval::EvalPredictorKind::kConstantVelocity,
+                                         0.2, 8, "");
+  const std::vector<coconav::eval::PredictedTrack> future = {
+      {7, 0.25, {coconav::Vec2(2.0, 1.0), coconav::Vec2(2.0, 2.0)}}};  // it turns instead
+  predictor.set_future(&future);
+  const auto forecast_at = [&](double f) {
+    predictor.set_error_fraction(f);
+    coconav::Forecast out(2, 4);
+    EXPECT_TRUE(predictor(tracks, out));
+    return out.at(0, 2);  // constant velocity: (4, 0); truth: (2, 2)
+  };
+  EXPECT_EQ(forecast_at(0.0), coconav::Vec2(2.0, 2.0));
+  EXPECT_EQ(forecast_at(1.0), coconav::Vec2(4.0, 0.0));
+  EXPECT_EQ(forecast_at(0.5), coconav::Vec2(3.0, 1.0));
+  CoCoNavEvalConfig c = variant(CoCoNavVariant::kCoCoNavOracle);
+  c.oracle_error_fraction = 1.5;
+  EXPECT_THROW(CoCoNavEvalPlanner{c}, coconav::ConfigError);
+}
+
 // --continuous: one planner runs a configuration's trials in seed order and its calibrators
 // carry over; without it every episode starts cold.
 TEST(EvalCoCoNav, ContinuousDeploymentCarriesTheCalibration) {

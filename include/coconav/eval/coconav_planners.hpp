@@ -88,6 +88,11 @@ struct CoCoNavEvalConfig {
   /// Forecast with the simulator's true future positions (PlanningInput::future, requested by
   /// wants_future()); tracks without a future fall back to constant velocity.
   bool oracle = false;
+  /// With `oracle`: the forecast is truth + f (predictor - truth), f in [0, 1], i.e. the
+  /// predictor's (constant velocity's) error scaled by f. 0 (default): the exact future; 1:
+  /// the predictor alone. How much better than constant velocity a predictor must be for a
+  /// scene to become navigable (docs/results.md, "How good must the forecasts be").
+  double oracle_error_fraction = 0.0;
   /// Continuous deployment: reset() keeps the calibrators' state from the previous episode
   /// (tracks, archive, warm start and ledger start afresh).
   bool carry_calibration = false;
@@ -107,6 +112,8 @@ struct CoCoNavEvalConfig {
     coconav::detail::require(!name.empty(), "CoCoNavEvalConfig::name", "must not be empty");
     coconav::detail::require(std::isfinite(desired_speed_mps) && desired_speed_mps >= 0.0,
                              "CoCoNavEvalConfig::desired_speed_mps", "must be finite and >= 0");
+    coconav::detail::require(oracle_error_fraction >= 0.0 && oracle_error_fraction <= 1.0,
+                             "CoCoNavEvalConfig::oracle_error_fraction", "must be in [0, 1]");
     planner.validate();
   }
 };
@@ -334,6 +341,9 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
       {"desired_speed_mps", false,
        "cruise speed of the MPC reference, m/s (set on the adapter, not in PlannerConfig)",
        [](PlannerConfig&, double) {}},
+      {"oracle_error_fraction", false,
+       "coconav-oracle: forecast = truth + f (constant velocity - truth), f in [0, 1] (adapter)",
+       [](PlannerConfig&, double) {}},
       {"verify", true, "a posteriori verification: 0 off (soft-only), 1 on",
        [](PlannerConfig& c, double v) { c.verify = v != 0.0; }},
       {"mpc.goal_slowdown_radius_m", false, "MPC speed reference slows inside this radius, m",
@@ -396,6 +406,8 @@ class EvalPredictor {
   const Horizon& config() const noexcept { return horizon_; }
   /// True future positions for this cycle (index tau-1), or nullptr: constant velocity only.
   void set_future(const std::vector<PredictedTrack>* future) noexcept { future_ = future; }
+  /// Fraction f of the predictor's error kept when the future is set (CoCoNavEvalConfig).
+  void set_error_fraction(double f) noexcept { error_fraction_ = f; }
   /// The robot's state for the social-force predictor (ignored by the others).
   void set_robot(const Vec2& position, const Vec2& velocity) noexcept {
     if (sf_) sf_->set_robot_state(position, velocity);
@@ -423,8 +435,10 @@ class EvalPredictor {
     for (int j = 0; j < out.size(); ++j) {
       for (const PredictedTrack& f : *future_) {
         if (f.id != out.id(j) || static_cast<int>(f.positions.size()) < h) continue;
-        for (int tau = 1; tau <= h; ++tau)
-          out.at(j, tau) = f.positions[static_cast<std::size_t>(tau - 1)];
+        for (int tau = 1; tau <= h; ++tau) {
+          const Vec2& truth = f.positions[static_cast<std::size_t>(tau - 1)];
+          out.at(j, tau) = truth + error_fraction_ * (out.at(j, tau) - truth);
+        }
         break;
       }
     }
@@ -440,6 +454,7 @@ class EvalPredictor {
   std::shared_ptr<SocialForcePredictor> sf_;
   std::shared_ptr<LearnedPredictor> learned_;
   const std::vector<PredictedTrack>* future_ = nullptr;
+  double error_fraction_ = 0.0;
 };
 
 /// `CoCoNavPlanner<Unicycle>` behind the evaluation interface. The pipeline is rebuilt in every
@@ -501,6 +516,7 @@ class CoCoNavEvalPlanner final : public Planner {
     in.reference.goal = input.goal;
     in.reference.desired_speed_mps = config_.desired_speed_mps;
     pipeline_->predictor().set_future(config_.oracle ? input.future : nullptr);
+    pipeline_->predictor().set_error_fraction(config_.oracle_error_fraction);
     pipeline_->predictor().set_robot(
         Vec2(input.robot.x, input.robot.y),
         input.robot.v * Vec2(std::cos(input.robot.theta), std::sin(input.robot.theta)));

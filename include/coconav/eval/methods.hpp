@@ -110,6 +110,9 @@ inline const std::vector<MethodEntry>& method_registry() {
                            for (const PlannerOverride& p : o.planner_overrides) {
                              apply_planner_override(c.planner, p.key, p.value);
                              if (p.key == "desired_speed_mps") c.desired_speed_mps = p.value;
+                             if (p.key == "oracle_error_fraction") {
+                               c.oracle_error_fraction = p.value;
+                             }
                            }
                            c.carry_calibration = o.continuous;
                            return std::make_unique<CoCoNavEvalPlanner>(c);
