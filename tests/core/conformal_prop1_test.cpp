@@ -110,6 +110,13 @@ std::vector<NamedConfig> configs() {
   c.initial_threshold = -5.0;
   c.lr_window = 1;
   out.push_back({"alpha0.3_negative_start", c, 20000});
+  c = CpiConfig{};
+  c.proportional_k_i = true;  // scale-relative gain K_I,k = k_i max(range_k, floor)
+  c.k_i = 1.0;
+  out.push_back({"proportional_k_i", c, 100000});
+  c.learning_rate = 0.0;  // integrator only, with a gain that moves with the scores
+  c.k_i_floor_m = 1e-9;
+  out.push_back({"proportional_k_i_integrator_only", c, 20000});
   return out;
 }
 
@@ -172,6 +179,40 @@ TEST(Proposition1, FailsWithoutTheIntegrator) {
   const auto [worst, at] = worst_slack(
       c, [](std::int64_t, double q) { return just_above(q); }, 5000);
   EXPECT_GT(worst, 0.5) << "at T = " << at;
+}
+
+TEST(ProportionalIntegrator, ScalesWithTheScores) {
+  // Centimetre scores from a cold start (the first scores of a horizon in an episode). The
+  // fixed gain K_I = 5 m turns the first excess misses into an integrator of metres; the
+  // scale-relative gain keeps it at the scale of the scores.
+  const auto worst_integrator = [](bool proportional_k_i, unsigned seed) {
+    CpiConfig c;
+    c.initial_threshold = 0.0;
+    c.proportional_k_i = proportional_k_i;
+    c.k_i = proportional_k_i ? 1.0 : 5.0;
+    ConformalPI cpi(c);
+    std::mt19937 rng(seed);
+    std::exponential_distribution<double> e(1.0);
+    double worst = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      cpi.update(0.01 * e(rng));  // mean 1 cm
+      worst = std::max(worst, std::fabs(cpi.integrator_part()));
+    }
+    return worst;
+  };
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    EXPECT_GT(worst_integrator(false, seed), 1.0) << seed;  // measured 1.6 m
+    EXPECT_LT(worst_integrator(true, seed), 0.1) << seed;
+  }
+  // The floor keeps the gain positive when every score is the same.
+  CpiConfig c;
+  c.proportional_k_i = true;
+  c.learning_rate = 0.0;
+  ConformalPI same(c);
+  for (int k = 0; k < 400; ++k) same.update(just_above(same.q_raw()));
+  EXPECT_EQ(same.q_raw(), kInf);  // saturated: the next finite score is covered
+  c.k_i_floor_m = 0.0;
+  EXPECT_THROW(ConformalPI{c}, ConfigError);
 }
 
 TEST(Proposition1, DelayedHorizonsObeyTheShiftedBound) {

@@ -33,8 +33,20 @@ struct CpiConfig {
   /// Saturation constant C_sat of Eq. "compact_integrator", > 0.
   double c_sat = calibration_defaults::kCSat;
   /// Integrator gain K_I, metres, >= 0 (0 turns CPI into the plain quantile tracker; Proposition
-  /// 1 needs K_I > 0).
+  /// 1 needs K_I > 0). With `proportional_k_i` it is unitless.
   double k_i = calibration_defaults::kKI;
+  /// Scale-relative integrator: the gain of update k is K_I,k = k_i x max(range_k,
+  /// k_i_floor_m), range_k the max - min of the last `lr_window` consumed scores (the same
+  /// window as the proportional learning rate; k_i_floor_m at the first update). A fixed gain in
+  /// metres adds decimetres to metres to a radius whose scores are centimetres (docs/results.md,
+  /// "How good must the forecasts be"); a relative one scales with the scores, as the
+  /// proportional rate does. K_I,k > 0 at every update, so a saturated integrator still issues
+  /// +inf and Proposition 1 holds unchanged (docs/guarantees.md). false (default): the fixed
+  /// gain of the paper and the reference code.
+  bool proportional_k_i = false;
+  /// Least score range of the scale-relative gain, metres, > 0 (keeps K_I,k > 0 when the
+  /// recent scores are all equal).
+  double k_i_floor_m = 0.01;
   /// q^raw issued before the first score matures (= P_0), metres, finite.
   double initial_threshold = calibration_defaults::kInitialThreshold;
 
@@ -47,6 +59,8 @@ struct CpiConfig {
     detail::require(std::isfinite(c_sat) && c_sat > 0.0, "CpiConfig::c_sat",
                     "must be finite and > 0");
     detail::require(std::isfinite(k_i) && k_i >= 0.0, "CpiConfig::k_i", "must be finite and >= 0");
+    detail::require(std::isfinite(k_i_floor_m) && k_i_floor_m > 0.0, "CpiConfig::k_i_floor_m",
+                    "must be finite and > 0");
     detail::require(std::isfinite(initial_threshold), "CpiConfig::initial_threshold",
                     "must be finite");
   }
@@ -106,7 +120,9 @@ class ConformalPI {
   /// @throws ConfigError if `config` is invalid.
   explicit ConformalPI(const CpiConfig& config = CpiConfig{})
       : config_((config.validate(), config)),
-        window_(config.proportional_lr ? static_cast<std::size_t>(config.lr_window) : 0U) {
+        window_(config.proportional_lr || config.proportional_k_i
+                    ? static_cast<std::size_t>(config.lr_window)
+                    : 0U) {
     reset();
   }
 
@@ -158,7 +174,15 @@ class ConformalPI {
     const double p_next = detail::clamp_finite(p_ - eta * grad);
     const double integrator_arg =
         static_cast<double>(misses_) - static_cast<double>(steps_) * alpha;
-    const double i_next = cpi_integrator(integrator_arg, steps_, config_.c_sat, config_.k_i);
+    double k_i = config_.k_i;
+    if (config_.proportional_k_i) {
+      const double range =
+          steps_ > 0
+              ? detail::clamp_finite(window_.range(static_cast<std::size_t>(config_.lr_window)))
+              : 0.0;
+      k_i = detail::clamp_finite(config_.k_i * std::max(range, config_.k_i_floor_m));
+    }
+    const double i_next = cpi_integrator(integrator_arg, steps_, config_.c_sat, k_i);
 
     p_ = p_next;
     i_ = i_next;
