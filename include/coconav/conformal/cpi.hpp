@@ -162,26 +162,25 @@ class ConformalPI {
     const bool miss = score > issued_q_raw;  // a tie counts as covered
     const double alpha = config_.alpha;
 
+    // Score range of the window (0 before the first score), for the proportional rate and
+    // gain. It is clamped before any product: scores of +-max overflow it to +inf, and a factor
+    // of 0 would then give 0 x inf = NaN.
+    const double range =
+        (config_.proportional_lr || config_.proportional_k_i) && steps_ > 0
+            ? detail::clamp_finite(window_.range(static_cast<std::size_t>(config_.lr_window)))
+            : 0.0;
     double eta = config_.learning_rate;
-    // The range is clamped before the product: scores of +-max overflow it to +inf, and
-    // learning_rate = 0 would then give 0 x inf = NaN.
     if (config_.proportional_lr && steps_ > 0) {
-      eta = detail::clamp_finite(
-          config_.learning_rate *
-          detail::clamp_finite(window_.range(static_cast<std::size_t>(config_.lr_window))));
+      eta = detail::clamp_finite(config_.learning_rate * range);
     }
     const double grad = miss ? -(1.0 - alpha) : alpha;
     const double p_next = detail::clamp_finite(p_ - eta * grad);
     const double integrator_arg =
         static_cast<double>(misses_) - static_cast<double>(steps_) * alpha;
-    double k_i = config_.k_i;
-    if (config_.proportional_k_i) {
-      const double range =
-          steps_ > 0
-              ? detail::clamp_finite(window_.range(static_cast<std::size_t>(config_.lr_window)))
-              : 0.0;
-      k_i = detail::clamp_finite(config_.k_i * std::max(range, config_.k_i_floor_m));
-    }
+    const double k_i =
+        config_.proportional_k_i
+            ? detail::clamp_finite(config_.k_i * std::max(range, config_.k_i_floor_m))
+            : config_.k_i;
     const double i_next = cpi_integrator(integrator_arg, steps_, config_.c_sat, k_i);
 
     p_ = p_next;

@@ -1064,10 +1064,9 @@ class SoftMpc {
     u_.assign(static_cast<std::size_t>(n_), 0.0);
     warm_.assign(static_cast<std::size_t>(n_), 0.0);
     if (config.lattice_levels > 0) {
-      const int split = config.lattice_split_steps;
-      const int phases = split > 0 && split < horizon_ ? 2 : 1;
+      lattice_two_phase_ = config.lattice_split_steps > 0 && config.lattice_split_steps < horizon_;
       lattice_count_ = 1;
-      for (int i = 0; i < phases * kNu; ++i) {
+      for (int i = 0; i < (lattice_two_phase_ ? 2 : 1) * kNu; ++i) {
         lattice_count_ *= config.lattice_levels;
         detail::require(lattice_count_ <= kMaxLatticeGuesses, "SoftMpcConfig::lattice_levels",
                         "gives more than 4096 lattice guesses (levels^(nu x phases))");
@@ -1158,14 +1157,8 @@ class SoftMpc {
     }
     // Lattice: start from the lattice sequence of lowest cost when it is below the cost of the
     // warm start (one Levenberg-Marquardt run either way).
-    if (lattice_count_ > 0 && u_init == nullptr && best_lattice_guess()) {
-      double* r = residual_scratch();
-      double warm_cost = std::numeric_limits<double>::infinity();
-      if (objective_.evaluate(u_.data(), r, nullptr)) {
-        warm_cost = 0.0;
-        for (int i = 0; i < objective_.num_residuals(); ++i) warm_cost += 0.5 * r[i] * r[i];
-      }
-      if (lattice_best_cost_ < warm_cost) {
+    if (lattice_count_ > 0 && u_init == nullptr) {
+      if (best_lattice_guess() < cost_at(u_.data())) {
         std::copy(lattice_best_.begin(), lattice_best_.end(), u_.begin());
         report_.lattice_selected = true;
         report_.warm_started = false;
@@ -1229,20 +1222,25 @@ class SoftMpc {
  private:
   static constexpr long kMaxLatticeGuesses = 4096;
 
-  /// Evaluates the objective on every lattice sequence and leaves the one of lowest cost in
-  /// lattice_best_. False when none is finite.
-  bool best_lattice_guess() noexcept {
-    const SoftMpcConfig& cfg = objective_.config();
-    const int levels = cfg.lattice_levels;
-    const int split = cfg.lattice_split_steps;
-    const bool two_phase = split > 0 && split < horizon_;
-    double best = std::numeric_limits<double>::infinity();
+  /// 1/2 ||r(u)||^2 of the loaded problem, +inf when a residual is not finite.
+  double cost_at(const double* u) noexcept {
     double* r = residual_scratch();
-    const int nr = objective_.num_residuals();
+    if (!objective_.evaluate(u, r, nullptr)) return std::numeric_limits<double>::infinity();
+    double cost = 0.0;
+    for (int i = 0; i < objective_.num_residuals(); ++i) cost += 0.5 * r[i] * r[i];
+    return cost;
+  }
+
+  /// Evaluates the objective on every lattice sequence, leaves the one of lowest cost in
+  /// lattice_best_ and returns its cost (+inf when none is finite).
+  double best_lattice_guess() noexcept {
+    const int levels = objective_.config().lattice_levels;
+    const int split = objective_.config().lattice_split_steps;
+    double best = std::numeric_limits<double>::infinity();
     for (long g = 0; g < lattice_count_; ++g) {
       long code = g;
       std::array<double, static_cast<std::size_t>(2) * kNu> cmd{};
-      for (int d = 0; d < (two_phase ? 2 : 1) * kNu; ++d) {
+      for (int d = 0; d < (lattice_two_phase_ ? 2 : 1) * kNu; ++d) {
         const int level = static_cast<int>(code % levels);
         code /= levels;
         const std::size_t k = static_cast<std::size_t>(d % kNu);
@@ -1252,21 +1250,18 @@ class SoftMpc {
                 : 0.0;
       }
       for (int t = 0; t < horizon_; ++t) {
-        const int phase = two_phase && t >= split ? 1 : 0;
+        const int phase = lattice_two_phase_ && t >= split ? 1 : 0;
         for (int i = 0; i < kNu; ++i) {
           lattice_u_[detail::flat_index(kNu, t, i)] = cmd[detail::flat_index(kNu, phase, i)];
         }
       }
-      if (!objective_.evaluate(lattice_u_.data(), r, nullptr)) continue;
-      double cost = 0.0;
-      for (int i = 0; i < nr; ++i) cost += 0.5 * r[i] * r[i];
+      const double cost = cost_at(lattice_u_.data());
       if (cost < best) {
         best = cost;
         std::copy(lattice_u_.begin(), lattice_u_.end(), lattice_best_.begin());
       }
     }
-    lattice_best_cost_ = best;
-    return std::isfinite(best);
+    return best;
   }
 
   static double seconds_since(std::chrono::steady_clock::time_point t0) noexcept {
@@ -1283,8 +1278,8 @@ class SoftMpc {
   std::vector<double> lower_, upper_;
   detail::BoxMap box_;
   std::vector<double> u_, warm_;
-  long lattice_count_ = 0;  // lattice guesses per solve (0: off)
-  double lattice_best_cost_ = 0.0;
+  long lattice_count_ = 0;                        // lattice guesses per solve (0: off)
+  bool lattice_two_phase_ = false;                // lattice sequences switch command once
   std::vector<double> lattice_u_, lattice_best_;  // candidate and best lattice sequence
   std::vector<double> residuals_ =
       std::vector<double>(static_cast<std::size_t>(objective_.num_residuals()));
