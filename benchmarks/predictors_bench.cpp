@@ -14,6 +14,7 @@
 #include "coconav/core/track_history.hpp"
 #include "coconav/core/types.hpp"
 #include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
 #include "coconav/predict/learned.hpp"
 #include "coconav/predict/social_force.hpp"
 
@@ -78,6 +79,18 @@ void BM_PredictSocialForce(benchmark::State& state) {
   run(state, p);
 }
 
+void BM_PredictHelbingMolnar(benchmark::State& state) {
+  coconav::HelbingMolnarConfig c;
+  c.horizon = kHorizon;
+  c.dt_s = kDt;
+  c.max_pedestrians = kCapacity;
+  c.robot_v0_m2ps2 = c.ped_v0_m2ps2;  // robot-aware: the robot in the inversion and roll-out
+  coconav::HelbingMolnarPredictor p(c);
+  for (int k = 0; k < 3; ++k)
+    p.set_robot_state(coconav::Vec2(0.1 * k, 0.0), coconav::Vec2(0.5, 0.0));
+  run(state, p);
+}
+
 void BM_PredictLearned(benchmark::State& state) {
   coconav::LearnedPredictorConfig c;
   c.horizon = kHorizon;
@@ -91,4 +104,5 @@ void BM_PredictLearned(benchmark::State& state) {
 
 BENCHMARK(BM_PredictConstantVelocity)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictSocialForce)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictHelbingMolnar)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictLearned)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);

@@ -5,8 +5,8 @@
 /// sees the OBS observed points of that pedestrian and the tracks of everybody else present at
 /// the last observed frame (as a tracker would), and forecasts PRED steps.
 ///
-///   coconav_predict_eval SCENE... --predictor {cv,social-force,learned} [--obs 8] [--pred 12]
-///       [--json FILE] [--weights FILE] [--sf NAME=VALUE]...
+///   coconav_predict_eval SCENE... --predictor {cv,social-force,helbing-molnar,learned}
+///       [--obs 8] [--pred 12] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...
 ///
 /// --sf sets a SocialForceConfig field by its member name (for example
 /// --sf relaxation_time_s=4), for the social-force predictor.
@@ -30,8 +30,8 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: coconav_predict_eval SCENE... --predictor {cv,social-force,learned} [--obs N] "
-    "[--pred N] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...";
+    "usage: coconav_predict_eval SCENE... --predictor {cv,social-force,helbing-molnar,learned} "
+    "[--obs N] [--pred N] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...";
 
 [[noreturn]] void fail(const std::string& why) {
   std::cerr << "coconav_predict_eval: " << why << "\n";
@@ -169,9 +169,10 @@ int main(int argc, char** argv) {
     }
   }
   if (scenes.empty()) fail(std::string("missing SCENE (") + kUsage + ")");
-  if (predictor_name.empty()) fail("missing --predictor {cv,social-force,learned}");
+  if (predictor_name.empty()) fail("missing --predictor {cv,social-force,helbing-molnar,learned}");
   if (!coconav::cli::known_predictor(predictor_name))
-    fail("--predictor must be cv, social-force or learned, got '" + predictor_name + "'");
+    fail("--predictor must be cv, social-force, helbing-molnar or learned, got '" + predictor_name +
+         "'");
 
   constexpr int kMaxTracks = 128;
   constexpr double kStepS = 0.4;  // the benchmark's annotation step

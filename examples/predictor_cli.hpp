@@ -12,6 +12,7 @@
 #include "coconav/core/track_history.hpp"
 #include "coconav/core/types.hpp"
 #include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
 #include "coconav/predict/learned.hpp"
 #include "coconav/predict/social_force.hpp"
 
@@ -77,9 +78,9 @@ class PredictorModel final : public AnyPredictor {
   P p_;
 };
 
-/// True when `name` is one of cv, social-force, learned.
+/// True when `name` is one of cv, social-force, helbing-molnar, learned.
 inline bool known_predictor(const std::string& name) {
-  return name == "cv" || name == "social-force" || name == "learned";
+  return name == "cv" || name == "social-force" || name == "helbing-molnar" || name == "learned";
 }
 
 /// Builds the predictor `name` for histories of `history_length` points at step `dt_s`,
@@ -104,6 +105,13 @@ inline std::unique_ptr<AnyPredictor> make_predictor(const std::string& name, int
     c.dt_s = dt_s;
     c.max_pedestrians = max_tracks;
     return std::make_unique<PredictorModel<SocialForcePredictor>>(SocialForcePredictor(c));
+  }
+  if (name == "helbing-molnar") {  // the model's published parameters, no obstacles, no robot
+    HelbingMolnarConfig c;
+    c.horizon = horizon;
+    c.dt_s = dt_s;
+    c.max_pedestrians = max_tracks;
+    return std::make_unique<PredictorModel<HelbingMolnarPredictor>>(HelbingMolnarPredictor(c));
   }
   if (name == "learned") {
     LearnedPredictorConfig c;

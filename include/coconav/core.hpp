@@ -29,6 +29,7 @@
 #include "coconav/models/rollout.hpp"
 #include "coconav/models/unicycle.hpp"
 #include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
 #include "coconav/predict/learned.hpp"
 #include "coconav/predict/predictor.hpp"
 #include "coconav/predict/social_force.hpp"

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 //
-// Checks that the shipped predictors (constant velocity, social force, learned) allocate
-// nothing per call after construction: 1000 calls each on a moving crowd whose tracks are
-// born, end and reach different history lengths, at dt = 0.2 s and 0.4 s, with the robot and
-// static obstacles set for the social-force predictor. malloc/calloc/realloc/free are replaced
-// (not only operator new) so that Eigen's own aligned_malloc is counted too. Exit code 1 on any
-// allocation. Links no Ceres.
+// Checks that the shipped predictors (constant velocity, social force, Helbing-Molnar,
+// learned) allocate nothing per call after construction: 1000 calls each on a moving crowd
+// whose tracks are born, end and reach different history lengths, at dt = 0.2 s and 0.4 s,
+// with the robot and static obstacles set for the social-force and Helbing-Molnar predictors.
+// malloc/calloc/realloc/free are replaced (not only operator new) so that Eigen's own
+// aligned_malloc is counted too. Exit code 1 on any allocation. Links no Ceres.
 
 #include <atomic>
 #include <cmath>
@@ -17,6 +17,7 @@
 
 #include "coconav/core/track_history.hpp"
 #include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
 #include "coconav/predict/learned.hpp"
 #include "coconav/predict/social_force.hpp"
 
@@ -141,6 +142,18 @@ int main() {
     sf.set_robot_rollout(rollout, 1);
     report(dt < 0.3 ? "social force (roll-out), dt 0.2" : "social force (roll-out), dt 0.4",
            measure(sf, dt, L));
+
+    coconav::HelbingMolnarConfig hc;
+    hc.dt_s = dt;
+    hc.max_pedestrians = kCapacity;
+    hc.robot_v0_m2ps2 = 2.1;
+    coconav::HelbingMolnarPredictor hm(hc);
+    hm.set_obstacles(&obstacles);
+    hm.set_robot_state(coconav::Vec2(0.0, 1.0), coconav::Vec2(0.4, 0.0));
+    hm.set_robot_state(coconav::Vec2(0.1, 1.0), coconav::Vec2(0.4, 0.0));
+    hm.set_robot_state(coconav::Vec2(0.2, 1.0), coconav::Vec2(0.4, 0.0));
+    report(dt < 0.3 ? "Helbing-Molnar (robot), dt 0.2" : "Helbing-Molnar (robot), dt 0.4",
+           measure(hm, dt, L));
 
     coconav::LearnedPredictorConfig lc;
     lc.dt_s = dt;

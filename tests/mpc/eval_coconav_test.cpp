@@ -2,6 +2,7 @@
 // CoCoNav behind the evaluation interface (eval/coconav_planners.hpp) and the method registry.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -150,6 +151,68 @@ TEST(EvalCoCoNav, OracleErrorFractionScalesTheForecastError) {
   CoCoNavEvalConfig c = variant(CoCoNavVariant::kCoCoNavOracle);
   c.oracle_error_fraction = 1.5;
   EXPECT_THROW(CoCoNavEvalPlanner{c}, coconav::ConfigError);
+}
+
+// coconav-hm: the Helbing-Molnar predictor gets the crowd's obstacles (the discs, not the
+// corridor's walls) and the robot only when the crowd reacts to it; in an opposing flow its
+// 2.4 s forecast error (p90 over the relevant walkers) is far below constant velocity's.
+TEST(EvalCoCoNav, HelbingMolnarVariantForecastsTheCrowdModel) {
+  EXPECT_TRUE(coconav::eval::is_method("coconav-hm"));
+  coconav::eval::ScenarioConfig sc;
+  sc.num_pedestrians = 8;
+  sc.side_walls = true;
+  sc.robot_aware = true;
+  const coconav::eval::CrowdWorld walled(sc, 3);
+  ASSERT_NE(walled.crowd_obstacles(), nullptr);
+  EXPECT_TRUE(walled.crowd_reacts_to_robot());
+  EXPECT_TRUE(walled.crowd_obstacles()->segments.empty());
+  EXPECT_FALSE(walled.obstacles().segments.empty());
+  EXPECT_EQ(walled.crowd_obstacles()->discs.size(), walled.obstacles().discs.size());
+
+  // The predictors of coconav and coconav-hm on 100 steps of a robot-blind opposing flow
+  // (the robot parked at its start, the simulator's 0.05 s sub-steps): forecast at step k,
+  // compared with the walkers' positions 12 steps later.
+  sc.side_walls = false;
+  sc.robot_aware = false;
+  sc.num_pedestrians = 12;
+  coconav::eval::CrowdWorld world(sc, 3);
+  const coconav::eval::ExternalAgent robot{world.robot_start(), coconav::Vec2::Zero()};
+  const coconav::ConstantVelocityConfig cvc{8, 12};
+  coconav::eval::EvalPredictor cv(cvc, coconav::eval::EvalPredictorKind::kConstantVelocity, 0.2, 64,
+                                  "");
+  coconav::eval::EvalPredictor hm(cvc, coconav::eval::EvalPredictorKind::kHelbingMolnar, 0.2, 64,
+                                  "", /*crowd_reacts_to_robot=*/false);
+  hm.set_crowd_obstacles(world.crowd_obstacles());
+  coconav::TrackHistory tracks(coconav::TrackHistoryConfig{8, 64});
+  std::vector<coconav::Forecast> fc_cv, fc_hm;
+  std::vector<std::vector<coconav::PedestrianObservation>> frames;
+  std::vector<coconav::PedestrianObservation> frame;
+  for (int k = 0; k < 100; ++k) {
+    world.pedestrians(frame);
+    frames.push_back(frame);
+    tracks.update(k, frame);
+    fc_cv.emplace_back(12, 64);
+    fc_hm.emplace_back(12, 64);
+    ASSERT_TRUE(cv(tracks, fc_cv.back()));
+    ASSERT_TRUE(hm(tracks, fc_hm.back()));
+    for (int s = 0; s < 4; ++s) world.advance(0.05, robot);
+  }
+  std::vector<double> e_cv, e_hm;
+  for (int k = 8; k + 12 < 100; ++k) {
+    for (const auto& o : frames[static_cast<std::size_t>(k + 12)]) {
+      const int j = fc_cv[static_cast<std::size_t>(k)].find(o.id);
+      if (j < 0) continue;
+      e_cv.push_back((fc_cv[static_cast<std::size_t>(k)].at(j, 12) - o.position).norm());
+      e_hm.push_back((fc_hm[static_cast<std::size_t>(k)].at(j, 12) - o.position).norm());
+    }
+  }
+  ASSERT_GT(e_cv.size(), 500u);
+  const auto p90 = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() * 9 / 10];
+  };
+  EXPECT_GT(p90(e_cv), 1.0);
+  EXPECT_LT(p90(e_hm), 0.3 * p90(e_cv));
 }
 
 // --continuous: one planner runs a configuration's trials in seed order and its calibrators

@@ -27,6 +27,7 @@
 #include "coconav/models/unicycle.hpp"
 #include "coconav/planner.hpp"
 #include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
 #include "coconav/predict/learned.hpp"
 #include "coconav/predict/social_force.hpp"
 
@@ -40,8 +41,11 @@ enum class CoCoNavVariant {
   kCoCoNavOracle,  ///< kCoCoNav with the simulator's true future positions as the forecast
   kCoCoNavSocialForce,  ///< kCoCoNav with SocialForcePredictor
   kCoCoNavLearned,      ///< kCoCoNav with LearnedPredictor (shipped weights)
-  kSoftOnly,            ///< Table IV "Soft-only MPC": verification off (nominal always executed)
-  kQuasiHard,           ///< Table IV "Quasi-hard MPC": penalty weights x1000, verification off
+  /// kCoCoNav with HelbingMolnarPredictor at the crowd model's parameters (a model-matched
+  /// predictor: it knows the simulator's force law, not its goals or speeds)
+  kCoCoNavHelbingMolnar,
+  kSoftOnly,     ///< Table IV "Soft-only MPC": verification off (nominal always executed)
+  kQuasiHard,    ///< Table IV "Quasi-hard MPC": penalty weights x1000, verification off
   kPControlMpc,  ///< Table II/III "Conformal P-control MPC": quantile tracker, verification on
   kAciMpc,       ///< Table II "ACI": adaptive conformal inference, verification on
 };
@@ -59,6 +63,8 @@ inline const char* to_string(CoCoNavVariant v) noexcept {
       return "coconav-sf";
     case CoCoNavVariant::kCoCoNavLearned:
       return "coconav-learned";
+    case CoCoNavVariant::kCoCoNavHelbingMolnar:
+      return "coconav-hm";
     case CoCoNavVariant::kSoftOnly:
       return "soft-only";
     case CoCoNavVariant::kQuasiHard:
@@ -76,6 +82,9 @@ enum class EvalPredictorKind {
   kConstantVelocity,  ///< ConstantVelocityPredictor (the predictor every method shares)
   kSocialForce,       ///< SocialForcePredictor (predict/social_force.hpp), robot state included
   kLearned,           ///< LearnedPredictor (predict/learned.hpp) with the shipped weights
+  /// HelbingMolnarPredictor (predict/helbing_molnar.hpp) with the crowd model's parameters,
+  /// the crowd's obstacles and, in robot-aware crowds, the robot
+  kHelbingMolnar,
 };
 
 /// Configuration of the adapter. `planner.horizon`, the certifier's robot radius and the robot
@@ -169,7 +178,8 @@ inline CoCoNavEvalConfig coconav_variant_config(CoCoNavVariant v, int horizon, i
   c.name = to_string(v);
   const bool composition = v == CoCoNavVariant::kCoCoNav || v == CoCoNavVariant::kCoCoNavOracle ||
                            v == CoCoNavVariant::kCoCoNavSocialForce ||
-                           v == CoCoNavVariant::kCoCoNavLearned;
+                           v == CoCoNavVariant::kCoCoNavLearned ||
+                           v == CoCoNavVariant::kCoCoNavHelbingMolnar;
   c.planner =
       composition
           ? evaluation_planner_config(horizon, history_length, max_pedestrians, robot_radius_m)
@@ -190,6 +200,9 @@ inline CoCoNavEvalConfig coconav_variant_config(CoCoNavVariant v, int horizon, i
       break;
     case CoCoNavVariant::kCoCoNavLearned:
       c.predictor = EvalPredictorKind::kLearned;
+      break;
+    case CoCoNavVariant::kCoCoNavHelbingMolnar:
+      c.predictor = EvalPredictorKind::kHelbingMolnar;
       break;
     case CoCoNavVariant::kSoftOnly:
       c.planner.verify = false;
@@ -389,7 +402,8 @@ class EvalPredictor {
   };
   /// @throws ConfigError when a predictor's configuration or the weight file is invalid.
   EvalPredictor(const ConstantVelocityConfig& config, EvalPredictorKind kind, double dt_s,
-                int max_pedestrians, const std::string& weights_path)
+                int max_pedestrians, const std::string& weights_path,
+                bool crowd_reacts_to_robot = false)
       : cv_(config), kind_(kind), horizon_{config.horizon} {
     if (kind == EvalPredictorKind::kSocialForce) {
       SocialForceConfig c;
@@ -404,6 +418,13 @@ class EvalPredictor {
       c.dt_s = dt_s;
       c.max_pedestrians = max_pedestrians;
       learned_ = std::make_shared<LearnedPredictor>(c, weights_path);
+    } else if (kind == EvalPredictorKind::kHelbingMolnar) {
+      HelbingMolnarConfig c;  // the crowd model's parameters (docs/evaluation.md)
+      c.horizon = config.horizon;
+      c.dt_s = dt_s;
+      c.max_pedestrians = max_pedestrians;
+      c.robot_v0_m2ps2 = crowd_reacts_to_robot ? c.ped_v0_m2ps2 : 0.0;
+      hm_ = std::make_shared<HelbingMolnarPredictor>(c);
     }
   }
   const Horizon& config() const noexcept { return horizon_; }
@@ -414,6 +435,11 @@ class EvalPredictor {
   /// The robot's state for the social-force predictor (ignored by the others).
   void set_robot(const Vec2& position, const Vec2& velocity) noexcept {
     if (sf_) sf_->set_robot_state(position, velocity);
+    if (hm_) hm_->set_robot_state(position, velocity);
+  }
+  /// The obstacles the pedestrians avoid, for the Helbing-Molnar predictor (not copied).
+  void set_crowd_obstacles(const StaticObstacles* obstacles) noexcept {
+    if (hm_) hm_->set_obstacles(obstacles);
   }
   void set_obstacles(const StaticObstacles* obstacles) noexcept {
     if (sf_) sf_->set_obstacles(obstacles);
@@ -427,6 +453,9 @@ class EvalPredictor {
         break;
       case EvalPredictorKind::kLearned:
         ok = (*learned_)(tracks, out);
+        break;
+      case EvalPredictorKind::kHelbingMolnar:
+        ok = (*hm_)(tracks, out);
         break;
       case EvalPredictorKind::kConstantVelocity:
         ok = cv_(tracks, out);
@@ -456,6 +485,7 @@ class EvalPredictor {
   // builds its own.
   std::shared_ptr<SocialForcePredictor> sf_;
   std::shared_ptr<LearnedPredictor> learned_;
+  std::shared_ptr<HelbingMolnarPredictor> hm_;
   const std::vector<PredictedTrack>* future_ = nullptr;
   double error_fraction_ = 0.0;
 };
@@ -490,11 +520,12 @@ class CoCoNavEvalPlanner final : public Planner {
     std::vector<CalibratorStateSnapshot> carried;
     if (config_.carry_calibration && pipeline_ && pipeline_->config().horizon == c.horizon)
       carried = pipeline_->calibration().snapshot();
-    pipeline_ =
-        std::make_unique<Pipeline>(Unicycle(u),
-                                   EvalPredictor(cv, config_.predictor, context.dt_s,
-                                                 c.max_pedestrians, config_.learned_weights_path),
-                                   c);
+    pipeline_ = std::make_unique<Pipeline>(
+        Unicycle(u),
+        EvalPredictor(cv, config_.predictor, context.dt_s, c.max_pedestrians,
+                      config_.learned_weights_path, context.crowd_reacts_to_robot),
+        c);
+    pipeline_->predictor().set_crowd_obstacles(context.crowd_obstacles);
     if (!carried.empty()) pipeline_->restore_calibration(carried);
     horizon_ = c.horizon;
   }

@@ -123,6 +123,7 @@ inline const std::vector<MethodEntry>& method_registry() {
     r.push_back(coconav_entry(CoCoNavVariant::kCoCoNavPaper, false));
     r.push_back(coconav_entry(CoCoNavVariant::kCoCoNavOracle, false));
     r.push_back(coconav_entry(CoCoNavVariant::kCoCoNavSocialForce, true));
+    r.push_back(coconav_entry(CoCoNavVariant::kCoCoNavHelbingMolnar, true));
     r.push_back(coconav_entry(CoCoNavVariant::kCoCoNavLearned, true));
     r.push_back(coconav_entry(CoCoNavVariant::kSoftOnly, false));
     r.push_back(coconav_entry(CoCoNavVariant::kQuasiHard, false));

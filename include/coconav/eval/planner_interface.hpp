@@ -108,6 +108,10 @@ struct EpisodeContext {
   double pedestrian_radius_m = 0.25;
   double goal_tolerance_m = 0.3;
   RobotLimits limits;
+  /// The simulated crowd's model (World::crowd_reacts_to_robot, World::crowd_obstacles), read
+  /// only by the model-based predictor of `coconav-hm`.
+  bool crowd_reacts_to_robot = false;
+  const StaticObstacles* crowd_obstacles = nullptr;  ///< valid for the whole episode
 };
 
 /// Safety-ledger numbers of one episode (safety/ledger.hpp `LedgerReport`), for planners that

@@ -147,6 +147,8 @@ inline EpisodeResult run_world_episode(World& world, std::uint64_t seed, Planner
   ctx.robot_radius_m = options.robot_radius_m;
   ctx.goal_tolerance_m = options.goal_tolerance_m;
   ctx.limits = options.limits;
+  ctx.crowd_reacts_to_robot = world.crowd_reacts_to_robot();
+  ctx.crowd_obstacles = world.crowd_obstacles();
   if (options.record_trace) {
     r.trace.obstacles = world.obstacles();
     r.trace.start = r.start;

@@ -202,6 +202,9 @@ class CrowdWorld final : public World {
   }
   Vec2 robot_goal() const override { return goal_; }
   std::unique_ptr<World> clone() const override { return std::make_unique<CrowdWorld>(*this); }
+  bool crowd_reacts_to_robot() const override { return config_.robot_aware; }
+  /// The discs the pedestrians avoid (the side walls are the robot's only).
+  const StaticObstacles* crowd_obstacles() const override { return &obstacles_; }
   /// Number of pedestrians that respawned so far (flow scenarios).
   int respawns() const noexcept { return respawns_; }
 

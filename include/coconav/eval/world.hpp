@@ -33,6 +33,11 @@ class World {
   /// An independent copy in the same state (for the oracle forecast), or nullptr when the
   /// world cannot be copied.
   virtual std::unique_ptr<World> clone() const { return nullptr; }
+  /// The crowd model, for model-based predictors (`coconav-hm`): whether the pedestrians react
+  /// to the robot, and the obstacles they avoid (nullptr: not a simulated crowd). The other
+  /// planners do not read them.
+  virtual bool crowd_reacts_to_robot() const { return false; }
+  virtual const StaticObstacles* crowd_obstacles() const { return nullptr; }
 };
 
 }  // namespace coconav::eval
