@@ -79,11 +79,26 @@ inline ContingencyConfig composition_contingency_defaults() {
   return c;
 }
 /// SoftMpcConfig of the `coconav` composition: the MPC's own defaults (radii capped at 5 m in
-/// the penalties; smaller caps let the plan pass closer and were measured to collide more). The
-/// shaped pedestrian penalty (radius_weight_scale_m, closing_margin_s) is not used: on seeds not
-/// used to choose it, it traded collisions for speed (docs/results.md, "Seeds not used for
-/// choosing").
-inline SoftMpcConfig composition_mpc_defaults() noexcept { return SoftMpcConfig{}; }
+/// the penalties; smaller caps let the plan pass closer and were measured to collide more) with
+/// a margin target of d_safe + 0.5 m and a closing-speed margin of 1 s (the clearance set of
+/// docs/results.md, "Clearance with good forecasts"). The radius normalisation of the shaped
+/// penalty (radius_weight_scale_m) is not used: on seeds not used to choose it, it traded
+/// collisions for speed (docs/results.md, "Seeds not used for choosing").
+inline SoftMpcConfig composition_mpc_defaults() noexcept {
+  SoftMpcConfig m;
+  m.margin_buffer_m = 0.5;
+  m.closing_margin_s = 1.0;
+  return m;
+}
+/// CalibratorConfig of the `coconav` composition: CPI with the integrator gain relative to the
+/// recent score range (CpiConfig::proportional_k_i, k_i = 1), so that small scores do not meet
+/// an integrator of metres (docs/guarantees.md, "A scale-relative integrator gain").
+inline CalibratorConfig composition_calibrator_defaults() noexcept {
+  CalibratorConfig c;
+  c.cpi.proportional_k_i = true;
+  c.cpi.k_i = 1.0;
+  return c;
+}
 /// SafetyFilterConfig of the `coconav` composition.
 inline SafetyFilterConfig composition_filter_defaults() noexcept {
   SafetyFilterConfig f;
@@ -114,9 +129,11 @@ enum class CalibrationFeedback {
 /// by the planner, so they are set here once; the stage configs carry the rest.
 ///
 /// The defaults are the `coconav` composition (docs/guarantees.md, docs/results.md): max joint
-/// score, feedback against q^eff, pedestrians certified over H_c = 3 steps with the braking
-/// continuation (preferred, held to the horizon), evasive contingencies, the least-violating
-/// fallback, obstacle recovery in the certifier, and no restart of the relaxed planner.
+/// score, feedback against q^eff, CPI with the scale-relative integrator gain, pedestrians
+/// certified over H_c = 3 steps with the braking continuation (preferred, held to the horizon),
+/// evasive contingencies, the least-violating fallback, obstacle recovery in the certifier, an
+/// MPC margin target of d_safe + 0.5 m with a 1 s closing-speed margin, and no restart of the
+/// relaxed planner.
 /// `paper_planner_config()` returns the paper's Algorithm 1 (`coconav-paper`).
 struct PlannerConfig {
   int horizon = 12;          ///< H, planning/forecast/calibration steps
@@ -172,7 +189,8 @@ struct PlannerConfig {
   JointScore score = JointScore::kMax;
   /// How matured scores are judged in the calibrator's feedback (kRawThreshold: the paper).
   CalibrationFeedback feedback = CalibrationFeedback::kEffectiveThreshold;
-  CalibratorConfig calibrator;  ///< one independent state per horizon tau
+  /// One independent state per horizon tau; CPI with the scale-relative integrator gain.
+  CalibratorConfig calibrator = detail::composition_calibrator_defaults();
   /// d_safe, epsilon, robot radius, obstacle margin, pedestrian certificate horizon H_c.
   CertifierConfig certifier = detail::composition_certifier_defaults();
   ContingencyConfig contingency = detail::composition_contingency_defaults();  ///< the library
@@ -270,13 +288,15 @@ inline std::vector<CalibratorConfig> planner_calibrator_configs(const PlannerCon
   return out;
 }
 
-/// The paper's Algorithm 1 (`coconav-paper`): stacked joint score, feedback against q^raw,
-/// pedestrians certified at every tau, the paper's library, Z_br when nothing is certified, one
-/// solve per cycle, no per-pedestrian scales. Everything else as PlannerConfig's defaults.
+/// The paper's Algorithm 1 (`coconav-paper`): stacked joint score, feedback against q^raw, CPI
+/// with the fixed integrator gain, the MPC's own objective, pedestrians certified at every tau,
+/// the paper's library, Z_br when nothing is certified, one solve per cycle, no per-pedestrian
+/// scales. Everything else as PlannerConfig's defaults.
 inline PlannerConfig paper_planner_config() {
   PlannerConfig c;
   c.score = JointScore::kStacked;
   c.feedback = CalibrationFeedback::kRawThreshold;
+  c.calibrator = CalibratorConfig{};  // CPI with the fixed integrator gain K_I = 5 m
   c.certifier = CertifierConfig{};
   c.contingency = ContingencyConfig{};
   c.mpc = SoftMpcConfig{};  // the paper's objective: no radius normalisation, no closing margin

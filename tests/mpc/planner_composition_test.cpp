@@ -74,7 +74,11 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_TRUE(c.contingency.include_evasive);
   EXPECT_EQ(c.nominal_restarts, 0);
   EXPECT_TRUE(std::isinf(c.mpc.radius_weight_scale_m));  // shaped penalty measured, not adopted
-  EXPECT_EQ(c.mpc.closing_margin_s, 0.0);
+  EXPECT_EQ(c.mpc.closing_margin_s, 1.0);                // the clearance set
+  EXPECT_EQ(c.mpc.margin_buffer_m, 0.5);
+  EXPECT_TRUE(c.calibrator.cpi.proportional_k_i);
+  EXPECT_EQ(c.calibrator.cpi.k_i, 1.0);
+  EXPECT_EQ(c.mpc.lattice_levels, 0);              // measured, not adopted (cycle time)
   EXPECT_EQ(c.delay_learning_rate_exponent, 0.0);  // measured, not adopted
   EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
   EXPECT_EQ(c.acceleration_scale_s2pm, 1.0);       // per-pedestrian scales
@@ -93,6 +97,9 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   // The paper's objective: every step weighs the same, no closing-speed margin.
   EXPECT_TRUE(std::isinf(p.mpc.radius_weight_scale_m));
   EXPECT_EQ(p.mpc.closing_margin_s, 0.0);
+  EXPECT_EQ(p.mpc.margin_buffer_m, SoftMpcConfig{}.margin_buffer_m);
+  EXPECT_FALSE(p.calibrator.cpi.proportional_k_i);  // CPI as the reference code
+  EXPECT_EQ(p.calibrator.cpi.k_i, CpiConfig{}.k_i);
   EXPECT_EQ(p.delay_learning_rate_exponent, 0.0);
   EXPECT_FALSE(p.filter.evasive_continuations);
   EXPECT_EQ(p.acceleration_scale_s2pm, 0.0);
@@ -339,7 +346,8 @@ TEST(ObstacleRecovery, ARobotInsideAnObstacleMarginIsNotStuckForGood) {
 // q_raw < 0 and pumps the radius; the effective feedback keeps it at 0.
 TEST(Feedback, ExactForecastsDoNotSpikeTheRadiusWithTheEffectiveRule) {
   PlannerConfig eff = small(PlannerConfig{});
-  eff.initial_radius_rate_mps = 0.0;  // q_0 = 0, the reference's start
+  eff.initial_radius_rate_mps = 0.0;    // q_0 = 0, the reference's start
+  eff.calibrator = CalibratorConfig{};  // the reference CPI (fixed integrator gain K_I = 5 m)
   PlannerConfig raw = eff;
   raw.feedback = CalibrationFeedback::kRawThreshold;
   Planner a(Unicycle(UnicycleConfig{}), ConstantVelocityPredictor{}, eff);
