@@ -230,14 +230,8 @@ class LearnedPredictor {
 
   bool operator()(const TrackHistory& tracks, Forecast& out) noexcept {
     if (out.horizon() != config_.horizon) return false;
-    int n = tracks.size();
     bool complete = true;
-    const int cap = out.capacity() - out.size();
-    if (n > cap || n > config_.max_pedestrians) {
-      complete = false;
-      n = cap < config_.max_pedestrians ? cap : config_.max_pedestrians;
-      if (n < 0) n = 0;
-    }
+    const int n = detail::forecastable_tracks(tracks, out, config_.max_pedestrians, complete);
     const int O = weights_.obs_steps;
     const int in = 3 * (O - 1);
     for (int i = 0; i < n; ++i) features(tracks, i, a_.col(i).head(in));

@@ -31,6 +31,38 @@ struct IsPredictor<P, std::void_t<decltype(std::declval<P&>()(std::declval<const
                                                       std::declval<Forecast&>())),
                           bool> {};
 
+/// How many tracks of `tracks`, in history order, a predictor with scratch for `max_tracks`
+/// forecasts into `out`: all of them when they fit in both, else as many as fit in both
+/// (`complete` is then set false; the others are charged to B by the caller).
+inline int forecastable_tracks(const TrackHistory& tracks, const Forecast& out, int max_tracks,
+                               bool& complete) noexcept {
+  int n = tracks.size();
+  complete = true;
+  const int cap = out.capacity() - out.size();
+  if (n > cap || n > max_tracks) {
+    complete = false;
+    n = cap < max_tracks ? cap : max_tracks;
+    if (n < 0) n = 0;
+  }
+  return n;
+}
+
+/// Gives each of the n tracks written at `out` indices first..first+n-1 whose forecast has a
+/// non-finite point the constant-velocity forecast of its newest displacement instead: a
+/// non-finite state (possible only from non-finite inputs to a model) would poison the archive.
+inline void replace_non_finite_forecasts(const TrackHistory& tracks, Forecast& out, int first,
+                                         int n) noexcept {
+  const int h = out.horizon();
+  for (int i = 0; i < n; ++i) {
+    bool finite = true;
+    for (int tau = 1; tau <= h; ++tau) finite = finite && out.at(first + i, tau).allFinite();
+    if (finite) continue;
+    const Vec2& y0 = tracks.position(i, 0);
+    const Vec2 v = tracks.length(i) > 1 ? Vec2(y0 - tracks.position(i, 1)) : Vec2(Vec2::Zero());
+    for (int tau = 1; tau <= h; ++tau) out.at(first + i, tau) = y0 + tau * v;
+  }
+}
+
 }  // namespace detail
 
 /// C++17 trait: true when `P&` can be called as `bool(const TrackHistory&, Forecast&)`.

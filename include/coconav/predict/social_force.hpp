@@ -172,14 +172,8 @@ class SocialForcePredictor {
 
   bool operator()(const TrackHistory& tracks, Forecast& out) noexcept {
     if (out.horizon() != config_.horizon) return false;
-    int n = tracks.size();
     bool complete = true;
-    const int cap = out.capacity() - out.size();
-    if (n > cap || n > config_.max_pedestrians) {
-      complete = false;
-      n = cap < config_.max_pedestrians ? cap : config_.max_pedestrians;
-      if (n < 0) n = 0;
-    }
+    const int n = detail::forecastable_tracks(tracks, out, config_.max_pedestrians, complete);
     const double dt = config_.dt_s;
     for (int i = 0; i < n; ++i) initialise(tracks, i);
 
@@ -194,17 +188,7 @@ class SocialForcePredictor {
       }
       for (int i = 0; i < n; ++i) out.at(first + i, tau) = pos_[us(i)];
     }
-    // A non-finite state (possible only from non-finite inputs) would poison the archive:
-    // such a track gets its constant-velocity forecast instead.
-    for (int i = 0; i < n; ++i) {
-      bool finite = true;
-      for (int tau = 1; tau <= config_.horizon; ++tau)
-        finite = finite && out.at(first + i, tau).allFinite();
-      if (finite) continue;
-      const Vec2& y0 = tracks.position(i, 0);
-      const Vec2 v = tracks.length(i) > 1 ? Vec2(y0 - tracks.position(i, 1)) : Vec2(Vec2::Zero());
-      for (int tau = 1; tau <= config_.horizon; ++tau) out.at(first + i, tau) = y0 + tau * v;
-    }
+    detail::replace_non_finite_forecasts(tracks, out, first, n);
     return complete;
   }
 
