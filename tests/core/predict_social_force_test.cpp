@@ -6,32 +6,14 @@
 #include <algorithm>
 #include <vector>
 
+#include "core/track_paths.hpp"
+
 namespace coconav {
 namespace predict_social_force_test {
 namespace {
 
-/// Tracks given as one path each (oldest first), all observed at the same steps.
-TrackHistory history_of(const std::vector<std::vector<Vec2>>& paths, int length = 8) {
-  TrackHistory h(TrackHistoryConfig{length, 16});
-  for (std::size_t k = 0; k < paths.front().size(); ++k) {
-    std::vector<PedestrianObservation> frame;
-    for (std::size_t i = 0; i < paths.size(); ++i) {
-      PedestrianObservation o;
-      o.id = static_cast<TrackId>(i + 1);
-      o.position = paths[i][k];
-      o.radius_m = 0.25;
-      frame.push_back(o);
-    }
-    h.update(static_cast<std::int64_t>(k), frame);
-  }
-  return h;
-}
-
-std::vector<Vec2> line(Vec2 start, Vec2 step, int n) {
-  std::vector<Vec2> out;
-  for (int k = 0; k < n; ++k) out.push_back(start + k * step);
-  return out;
-}
+using track_paths::history_of;
+using track_paths::line;
 
 // A lone pedestrian walking straight at constant speed has v(0) = v^0 and no force acts: the
 // forecast is exactly constant velocity (0.5 m per 0.4 s step).
