@@ -20,6 +20,7 @@ that led to them are in docs/prediction.md.
 Usage (each writes nothing outside its arguments):
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py baselines
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo [--json FILE]
+  nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --neighbours 3  # experiment
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py train \
       --out data/predictors/learned_mlp.txt --reference tests/data/learned/reference.txt
 The data folder is ../shared/data/eth_ucy (override with --data or COCONAV_ETH_UCY_DIR).
@@ -52,27 +53,66 @@ SCALE_RANGE = (0.6, 1.7)  # speed augmentation, log-uniform factor range
 NOISY_FRACTION = 0.5
 RESIDUAL_PENALTY = 0.5  # weight of the mean residual norm (m) in the loss
 SMOOTH_SIGMA_STEPS = 0.0  # > 0: add copies of the windows smoothed in time (Gaussian, steps)
+# Neighbour features (`loo --neighbours M`, an experiment the C++ predictor does not read): for the
+# M nearest other pedestrians within NEIGHBOUR_RADIUS_M at the last observed frame, in the
+# canonical frame, their relative position and distance (x NEIGHBOUR_POS_SCALE), their velocity
+# relative to the pedestrian's newest displacement (x FEATURE_SCALE) and a presence bit.
+NEIGHBOURS = 0
+NEIGHBOUR_RADIUS_M = 4.0
+NEIGHBOUR_POS_SCALE = 0.5
 
 
-def load_windows(path, frame_step=10.0):
-    """Every window of OBS + PRED consecutive frames (frame_step apart) of one pedestrian."""
+def load_windows(path, frame_step=10.0, with_neighbours=False):
+    """Every window of OBS + PRED consecutive frames (frame_step apart) of one pedestrian. With
+    with_neighbours, also (N, NEIGHBOURS, 5) world-frame rows per window: relative position and
+    displacement (over the last observed step) of the nearest others seen at both of the last
+    two observed frames, then a presence bit (rows of zeros when fewer are in range)."""
     rows = np.loadtxt(path)
     tracks = {}
+    frames = {}
     for f, p, x, y in rows:
         tracks.setdefault(int(round(p)), []).append((f, x, y))
+        frames.setdefault(int(round(f)), {})[int(round(p))] = (x, y)
     out = []
+    near = []
     length = OBS + PRED
-    for _, t in sorted(tracks.items()):
+    for pid, t in sorted(tracks.items()):
         t = np.asarray(t)
         for s in range(len(t) - length + 1):
             if np.all(np.abs(np.diff(t[s:s + length, 0]) - frame_step) < 1e-6):
                 out.append(t[s:s + length, 1:])
-    return np.asarray(out, dtype=np.float64).reshape(-1, length, 2)
+                if with_neighbours:
+                    near.append(neighbour_rows(frames, pid, t[s + OBS - 2], t[s + OBS - 1]))
+    windows = np.asarray(out, dtype=np.float64).reshape(-1, length, 2)
+    if not with_neighbours:
+        return windows
+    return windows, np.asarray(near, dtype=np.float64).reshape(len(windows), NEIGHBOURS, 5)
 
 
-def features(obs, n_valid):
-    """obs: (N, 8, 2) positions p_{-7}..p_0 (only the last n_valid meaningful).
-    Returns x (N, 21), rotation R (N, 2, 2), p0 (N, 2), d1 (N, 2). float64 numpy."""
+def neighbour_rows(frames, pid, prev, last):
+    """The NEIGHBOURS rows of load_windows for pedestrian pid, whose last two observed
+    annotations are prev and last (frame, x, y)."""
+    now = frames[int(round(last[0]))]
+    before = frames.get(int(round(prev[0])), {})
+    found = []
+    for q, (x, y) in now.items():
+        if q == pid or q not in before:
+            continue
+        rel = np.array([x, y]) - last[1:]
+        dist = float(np.linalg.norm(rel))
+        if dist <= NEIGHBOUR_RADIUS_M:
+            found.append((dist, rel[0], rel[1], x - before[q][0], y - before[q][1]))
+    found.sort()
+    rows = np.zeros((NEIGHBOURS, 5))
+    for k, (_, rx, ry, vx, vy) in enumerate(found[:NEIGHBOURS]):
+        rows[k] = (rx, ry, vx, vy, 1.0)
+    return rows
+
+
+def features(obs, n_valid, near=None):
+    """obs: (N, 8, 2) positions p_{-7}..p_0 (only the last n_valid meaningful); near: the
+    neighbour rows of load_windows, or None. Returns x (N, input_size()), rotation R (N, 2, 2),
+    p0 (N, 2), d1 (N, 2). float64 numpy."""
     obs = obs[:, -NET_OBS:, :]
     n_valid = np.minimum(n_valid, NET_OBS)
     N = obs.shape[0]
@@ -92,12 +132,25 @@ def features(obs, n_valid):
     R = np.stack([np.stack([c, s], 1), np.stack([-s, c], 1)], 1)  # rows: R = [[c, s], [-s, c]]
     dr = np.einsum("nij,nmj->nmi", R, d)
     x = np.concatenate([dr.reshape(N, -1) * FEATURE_SCALE, mask], 1)
+    if NEIGHBOURS > 0:
+        present = near[:, :, 4:5]
+        rel = np.einsum("nij,nmj->nmi", R, near[:, :, 0:2]) * present
+        vel = (np.einsum("nij,nmj->nmi", R, near[:, :, 2:4]) -
+               np.einsum("nij,nj->ni", R, d1)[:, None, :]) * present
+        dist = np.linalg.norm(rel, axis=2, keepdims=True)
+        nb = np.concatenate([rel * NEIGHBOUR_POS_SCALE, vel * FEATURE_SCALE, present,
+                             dist * NEIGHBOUR_POS_SCALE], 2)
+        x = np.concatenate([x, nb.reshape(N, -1)], 1)
     return x, R, obs[:, -1, :].copy(), d1
 
 
-def predict_positions(model, obs, n_valid):
+def input_size():
+    return 3 * (NET_OBS - 1) + 6 * NEIGHBOURS
+
+
+def predict_positions(model, obs, n_valid, near=None):
     """World-frame predictions (N, 12, 2) float64, the same arithmetic as the C++ header."""
-    x, R, p0, d1 = features(obs, n_valid)
+    x, R, p0, d1 = features(obs, n_valid, near)
     with torch.no_grad():
         r = model(torch.tensor(x, dtype=torch.float32)).double().numpy().reshape(-1, PRED, 2)
     t = np.arange(1, PRED + 1)[None, :, None]
@@ -110,7 +163,7 @@ def predict_positions(model, obs, n_valid):
 class Mlp(torch.nn.Module):
     def __init__(self):
         super().__init__()
-        sizes = [3 * (NET_OBS - 1)] + HIDDEN + [2 * PRED]
+        sizes = [input_size()] + HIDDEN + [2 * PRED]
         self.layers = torch.nn.ModuleList(
             torch.nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
 
@@ -169,15 +222,21 @@ def smooth(windows, sigma):
     return np.einsum("ij,njc->nic", k, windows)
 
 
-def augment(windows, rng, copies):
+def augment(windows, rng, copies, near=None):
     """Mirror and speed-scale whole windows about their last observed point (rotations are
     removed by the canonical frame), and add observation noise to the observed part. Speed
     scales are log-uniform in [0.6, 1.7]: ETH's benchmark file runs 5/3 faster than real time
     (data README, quirk 1), hotel and zara1 do not. Half the copies get Gaussian noise with a
     standard deviation uniform in [0, 0.04] m on the observed positions, so that the jitter of
-    a history tells the network how far to trust its newest displacement."""
+    a history tells the network how far to trust its newest displacement. Neighbour rows (near,
+    or None) are mirrored with their window and their displacements speed-scaled; their
+    positions are not scaled (a faster walker does not keep others farther away). Returns the
+    windows, and with near also the rows."""
     out = [windows]
+    out_near = [near]
     base = windows
+    if SMOOTH_SIGMA_STEPS > 0.0 and near is not None:
+        raise SystemExit("smoothed copies and neighbour features do not combine")
     if SMOOTH_SIGMA_STEPS > 0.0:
         base = np.concatenate([windows, smooth(windows, SMOOTH_SIGMA_STEPS)], 0)
         out.append(base[len(windows):])
@@ -192,14 +251,27 @@ def augment(windows, rng, copies):
                          rng.uniform(0.0, NOISE_MAX_M, size=(len(w), 1, 1)))
         w[:, :OBS] += sigma * rng.normal(size=(len(w), OBS, 2))
         out.append(w)
-    return np.concatenate(out, 0)
+        if near is not None:
+            n = near.copy()
+            n[:, :, 2:4] *= scale
+            n[:, :, 0] *= flip[:, :, 0]
+            n[:, :, 2] *= flip[:, :, 0]
+            out_near.append(n)
+    if near is None:
+        return np.concatenate(out, 0)
+    return np.concatenate(out, 0), np.concatenate(out_near, 0)
 
 
-def train(windows, seed, epochs, log=None):
+def train(windows, seed, epochs, log=None, near=None):
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
     synthetic = synthetic_windows(rng, SYNTHETIC) if SYNTHETIC > 0 else np.zeros((0, 20, 2))
-    data = augment(np.concatenate([windows, synthetic], 0), rng, copies=3)
+    if near is not None and SYNTHETIC > 0:
+        raise SystemExit("synthetic walkers and neighbour features do not combine")
+    if near is None:
+        data = augment(np.concatenate([windows, synthetic], 0), rng, copies=3)
+    else:
+        data, data_near = augment(windows, rng, 3, near)
     model = Mlp()
     opt = torch.optim.Adam(model.parameters(), lr=2e-3, weight_decay=1e-5)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs)
@@ -213,7 +285,8 @@ def train(windows, seed, epochs, log=None):
             n_valid = np.full(len(w), OBS)
             short = rng.uniform(size=len(w)) < 0.3
             n_valid[short] = rng.integers(2, OBS, size=int(short.sum()))
-            x, R, p0, d1 = features(w[:, :OBS], n_valid)
+            x, R, p0, d1 = features(w[:, :OBS], n_valid,
+                                    None if near is None else data_near[perm[b:b + batch]])
             fut = w[:, OBS:]
             # target residual in the canonical frame
             cv = p0[:, None, :] + np.arange(1, PRED + 1)[None, :, None] * d1[:, None, :]
@@ -288,6 +361,7 @@ def reference_cases(seed):
 
 
 def main():
+    global NEIGHBOURS, NEIGHBOUR_RADIUS_M
     ap = argparse.ArgumentParser()
     ap.add_argument("mode", choices=["baselines", "loo", "train"])
     ap.add_argument("--data", default=os.environ.get(
@@ -298,10 +372,28 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--reference")
     ap.add_argument("--json")
+    ap.add_argument("--neighbours", type=int, default=0,
+                    help="loo only: add the features of the M nearest neighbours (experiment; "
+                         "the C++ predictor reads none)")
+    ap.add_argument("--neighbour-radius", type=float, default=NEIGHBOUR_RADIUS_M,
+                    help="loo only: neighbours farther than this many metres are absent")
     args = ap.parse_args()
+    if args.neighbours < 0 or not args.neighbour_radius > 0.0:
+        ap.error("--neighbours must be >= 0 and --neighbour-radius > 0")
+    if args.neighbours > 0 and args.mode != "loo":
+        ap.error("--neighbours is an experiment of 'loo': the C++ predictor reads no neighbour "
+                 "features, so 'train' cannot write them")
+    NEIGHBOURS = args.neighbours
+    NEIGHBOUR_RADIUS_M = args.neighbour_radius
     torch.set_num_threads(1)
     log = lambda s: print(s, flush=True)  # noqa: E731
-    scenes = {s: load_windows(os.path.join(args.data, s)) for s in SCENES}
+    near = {}
+    scenes = {}
+    for s in SCENES:
+        if NEIGHBOURS > 0:
+            scenes[s], near[s] = load_windows(os.path.join(args.data, s), with_neighbours=True)
+        else:
+            scenes[s] = load_windows(os.path.join(args.data, s))
     start = time.time()
 
     if args.mode == "baselines":
@@ -314,10 +406,13 @@ def main():
         rows = []
         for held in SCENES:
             train_w = np.concatenate([scenes[s] for s in SCENES if s != held], 0)
+            train_near = (np.concatenate([near[s] for s in SCENES if s != held], 0)
+                          if NEIGHBOURS > 0 else None)
             log("train without %s (%d windows)" % (held, len(train_w)))
-            model = train(train_w, args.seed, args.epochs, log)
+            model = train(train_w, args.seed, args.epochs, log, train_near)
             w = scenes[held]
-            a, f = ade_fde(predict_positions(model, w[:, :OBS], np.full(len(w), OBS)), w[:, OBS:])
+            a, f = ade_fde(predict_positions(model, w[:, :OBS], np.full(len(w), OBS),
+                                             near.get(held)), w[:, OBS:])
             ca, cf = ade_fde(cv_pred(w[:, :OBS]), w[:, OBS:])
             rows.append({"scene": held, "windows": len(w), "cv_ade_m": ca, "cv_fde_m": cf,
                          "learned_ade_m": a, "learned_fde_m": f,
@@ -327,7 +422,8 @@ def main():
         log("elapsed %.0f s" % (time.time() - start))
         if args.json:
             with open(args.json, "w") as fh:
-                json.dump({"seed": args.seed, "epochs": args.epochs, "rows": rows}, fh, indent=1)
+                json.dump({"seed": args.seed, "epochs": args.epochs, "neighbours": NEIGHBOURS,
+                           "rows": rows}, fh, indent=1)
         return
 
     train_w = np.concatenate([scenes[s] for s in SCENES], 0)
