@@ -21,6 +21,7 @@ Usage (each writes nothing outside its arguments):
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py baselines
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo [--json FILE]
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --neighbours 3  # experiment
+  nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --ensemble 5    # experiment
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py train \
       --out data/predictors/learned_mlp.txt --reference tests/data/learned/reference.txt
 The data folder is ../shared/data/eth_ucy (override with --data or COCONAV_ETH_UCY_DIR).
@@ -375,11 +376,18 @@ def main():
     ap.add_argument("--neighbours", type=int, default=0,
                     help="loo only: add the features of the M nearest neighbours (experiment; "
                          "the C++ predictor reads none)")
+    ap.add_argument("--ensemble", type=int, default=1,
+                    help="loo only: evaluate the mean forecast of K models trained with seeds "
+                         "seed .. seed + K - 1 (experiment; the C++ predictor runs one model)")
     ap.add_argument("--neighbour-radius", type=float, default=NEIGHBOUR_RADIUS_M,
                     help="loo only: neighbours farther than this many metres are absent")
     args = ap.parse_args()
     if args.neighbours < 0 or not args.neighbour_radius > 0.0:
         ap.error("--neighbours must be >= 0 and --neighbour-radius > 0")
+    if args.ensemble < 1:
+        ap.error("--ensemble must be >= 1")
+    if args.ensemble > 1 and args.mode != "loo":
+        ap.error("--ensemble is an experiment of 'loo': the C++ predictor runs one model")
     if args.neighbours > 0 and args.mode != "loo":
         ap.error("--neighbours is an experiment of 'loo': the C++ predictor reads no neighbour "
                  "features, so 'train' cannot write them")
@@ -409,10 +417,13 @@ def main():
             train_near = (np.concatenate([near[s] for s in SCENES if s != held], 0)
                           if NEIGHBOURS > 0 else None)
             log("train without %s (%d windows)" % (held, len(train_w)))
-            model = train(train_w, args.seed, args.epochs, log, train_near)
             w = scenes[held]
-            a, f = ade_fde(predict_positions(model, w[:, :OBS], np.full(len(w), OBS),
-                                             near.get(held)), w[:, OBS:])
+            forecasts = []
+            for member in range(args.ensemble):
+                model = train(train_w, args.seed + member, args.epochs, log, train_near)
+                forecasts.append(predict_positions(model, w[:, :OBS], np.full(len(w), OBS),
+                                                   near.get(held)))
+            a, f = ade_fde(np.mean(forecasts, 0), w[:, OBS:])
             ca, cf = ade_fde(cv_pred(w[:, :OBS]), w[:, OBS:])
             rows.append({"scene": held, "windows": len(w), "cv_ade_m": ca, "cv_fde_m": cf,
                          "learned_ade_m": a, "learned_fde_m": f,
@@ -423,6 +434,7 @@ def main():
         if args.json:
             with open(args.json, "w") as fh:
                 json.dump({"seed": args.seed, "epochs": args.epochs, "neighbours": NEIGHBOURS,
+                           "ensemble": args.ensemble,
                            "rows": rows}, fh, indent=1)
         return
 
