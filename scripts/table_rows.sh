@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # shellcheck shell=bash
-# Sourced by scripts/lever_table.sh and scripts/frontier.sh: runs one coconav_crowdnav
-# configuration per row, robot-blind and robot-aware, 12 pedestrians, the three flows, and
-# writes OUT/lever<i>_<mode>.json and OUT/index.txt for scripts/make_lever_table.py.
+# Sourced by scripts/lever_table.sh, frontier.sh, clearance.sh and guidance.sh: runs one
+# coconav_crowdnav configuration per row, robot-blind and robot-aware, 12 pedestrians, the
+# three flows, and writes OUT/lever<i>_<mode>.json and OUT/index.txt for scripts/make_lever_table.py.
 # run_table_rows APP OUT SEED TRIALS THREADS ROW...
 #   ROW: "name|method|--set overrides (space separated)|extra flags"
 run_table_rows() {

@@ -24,6 +24,7 @@
 #include "coconav/core/error.hpp"
 #include "coconav/core/track_history.hpp"
 #include "coconav/core/types.hpp"
+#include "coconav/guidance/route_guidance.hpp"
 #include "coconav/models/double_integrator.hpp"
 #include "coconav/models/dynamics.hpp"
 #include "coconav/models/rollout.hpp"

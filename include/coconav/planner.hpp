@@ -26,6 +26,7 @@
 #include "coconav/core/error.hpp"
 #include "coconav/core/track_history.hpp"
 #include "coconav/core/types.hpp"
+#include "coconav/guidance/route_guidance.hpp"
 #include "coconav/models/dynamics.hpp"
 #include "coconav/mpc/soft_mpc.hpp"
 #include "coconav/predict/constant_velocity.hpp"
@@ -98,6 +99,13 @@ inline CalibratorConfig composition_calibrator_defaults() noexcept {
   c.cpi.proportional_k_i = true;
   c.cpi.k_i = 1.0;
   return c;
+}
+/// RouteGuidanceConfig of the `coconav` composition: the guidance on, with its own defaults
+/// (docs/guidance.md, docs/results.md "Route guidance").
+inline RouteGuidanceConfig composition_guidance_defaults() noexcept {
+  RouteGuidanceConfig g;
+  g.enabled = true;
+  return g;
 }
 /// SafetyFilterConfig of the `coconav` composition.
 inline SafetyFilterConfig composition_filter_defaults() noexcept {
@@ -196,6 +204,10 @@ struct PlannerConfig {
   ContingencyConfig contingency = detail::composition_contingency_defaults();  ///< the library
   SoftMpcConfig mpc = detail::composition_mpc_defaults();  ///< relaxed planner (horizon set here)
   SafetyFilterConfig filter = detail::composition_filter_defaults();  ///< continuation, fallback
+  /// Route guidance of the relaxed planner's reference (RouteGuidance): the MPC tracks a
+  /// waypoint on a grid route around the crowd's forecast instead of the goal itself. It
+  /// changes the proposal only, never the certificate (docs/guidance.md). On in the composition.
+  RouteGuidanceConfig guidance = detail::composition_guidance_defaults();
   /// When the nominal roll-out is not certified, re-solve the relaxed planner this many times
   /// (0 or 1) from the roll-out the filter selected (a contingency or the brake) and execute
   /// the new nominal if it is certified: a second initial guess, e.g. on the other side of the
@@ -253,6 +265,7 @@ struct PlannerConfig {
     calibrator.validate();
     certifier.validate();
     contingency.validate();
+    guidance.validate();
     // The MPC as the planner builds it (horizon and geometry copied from here), so that
     // validate() alone reports what the constructor would throw.
     SoftMpcConfig m = mpc;
@@ -303,6 +316,7 @@ inline PlannerConfig paper_planner_config() {
   c.filter = SafetyFilterConfig{};
   c.nominal_restarts = 0;
   c.acceleration_scale_s2pm = 0.0;  // every pedestrian scale 1
+  c.guidance = RouteGuidanceConfig{};  // the MPC tracks the goal itself
   return c;
 }
 
@@ -384,6 +398,10 @@ struct StepReport {
   bool restarted = false;             ///< the relaxed planner was re-solved from a contingency
   bool restart_selected = false;      ///< ... and its certified roll-out was executed
   MpcReport restart_solver;           ///< report of that second solve (when restarted)
+  /// The goal the relaxed planner tracked: the guidance waypoint (PlannerConfig::guidance),
+  /// or the input's goal. Meaningful when a solve ran.
+  Vec2 reference_goal = Vec2::Zero();
+  bool guided = false;  ///< the guidance ran this cycle (RouteGuidance::report() has its route)
   bool perception_exception = false;  ///< B_k
   bool no_certified_action = false;   ///< N_k
   bool violation = false;             ///< V_k, judged on the observed pedestrians
@@ -424,6 +442,7 @@ class CoCoNavPlanner {
         raw_forecast_(config.horizon, config.max_pedestrians),
         forecast_(config.horizon, config.max_pedestrians),
         nominal_(dynamics, make_mpc_config(config)),
+        guidance_(config.guidance),
         certifier_(config.certifier),
         library_(dynamics, config.contingency, config.horizon),
         filter_(config.filter, config.horizon),
@@ -522,10 +541,16 @@ class CoCoNavPlanner {
 
     // Lines 5-6: the relaxed planner proposes Z_nom (never trusted as safe).
     const Rollout* nominal = nullptr;
+    MpcReference reference = in.reference;
+    if (forecast_ok && config_.guidance.enabled) {
+      reference.goal = guidance_.waypoint(p, in.reference.goal, raw_forecast_, obstacles);
+      r.guided = true;
+    }
+    r.reference_goal = reference.goal;
     if (forecast_ok) {
       // The smoothness term is anchored on the command actually applied last cycle, which
       // is a contingency's or the brake's when the nominal was rejected.
-      r.solver = nominal_.solve(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles,
+      r.solver = nominal_.solve(in.state.data(), reference, forecast_, q_eff_.data(), obstacles,
                                 u_prev_.data());
       r.faults.solver_unusable = !r.solver.usable;
       r.faults.deadline_exceeded = !(r.solver.solve_time_s <= config_.deadline_s);
@@ -557,7 +582,7 @@ class CoCoNavPlanner {
           !r.faults.deadline_exceeded && chosen->controls.allFinite()) {
         r.restarted = true;
         r.restart_solver =
-            nominal_.solve_from(in.state.data(), in.reference, forecast_, q_eff_.data(), obstacles,
+            nominal_.solve_from(in.state.data(), reference, forecast_, q_eff_.data(), obstacles,
                                 u_prev_.data(), chosen->controls.data());
         const bool in_time =
             r.solver.solve_time_s + r.restart_solver.solve_time_s <= config_.deadline_s;
@@ -651,6 +676,8 @@ class CoCoNavPlanner {
   /// FilterDecision::continuation_certified).
   const SafetyFilter<Dynamics>& filter() const noexcept { return filter_; }
   NominalPlanner& nominal_planner() noexcept { return nominal_; }
+  /// The route guidance (its report() is the last cycle's route when StepReport::guided).
+  const RouteGuidance& guidance() const noexcept { return guidance_; }
   Predictor& predictor() noexcept { return predictor_; }
   const Dynamics& dynamics() const noexcept { return dynamics_; }
 
@@ -801,6 +828,7 @@ class CoCoNavPlanner {
   Forecast raw_forecast_;  ///< the predictor's output for every track
   Forecast forecast_;      ///< Yhat_k over J_k, the safety-relevant tracks
   NominalPlanner nominal_;
+  RouteGuidance guidance_;
   Certifier certifier_;
   ContingencyLibrary<Dynamics> library_;
   SafetyFilter<Dynamics> filter_;

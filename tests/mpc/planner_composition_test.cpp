@@ -83,6 +83,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
   EXPECT_EQ(c.acceleration_scale_s2pm, 1.0);       // per-pedestrian scales
   EXPECT_EQ(c.acceleration_scale_max, 2.0);
+  EXPECT_TRUE(c.guidance.enabled);  // route guidance of the MPC reference
   const PlannerConfig p = paper_planner_config();
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
@@ -103,8 +104,42 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(p.delay_learning_rate_exponent, 0.0);
   EXPECT_FALSE(p.filter.evasive_continuations);
   EXPECT_EQ(p.acceleration_scale_s2pm, 0.0);
+  EXPECT_FALSE(p.guidance.enabled);  // the MPC tracks the goal itself
   EXPECT_NO_THROW(c.validate());
   EXPECT_NO_THROW(p.validate());
+}
+
+// A group standing on the straight line to the goal: the composition's MPC tracks a guidance
+// waypoint beside it, the paper preset the goal itself. The certificate is the same function
+// of the executed roll-out either way.
+TEST(Guidance, TheCompositionTracksAWaypointAroundTheCrowdAndThePaperPresetTheGoal) {
+  std::vector<PedestrianObservation> group;
+  TrackId id = 1;
+  for (const Vec2& p : {Vec2(6.0, 0.0), Vec2(6.0, 0.7), Vec2(6.0, -0.7), Vec2(7.0, 0.35),
+                        Vec2(7.0, -0.35)}) {
+    group.push_back(PedestrianObservation{id++, p, 0.25});
+  }
+  const auto first_reference = [&](const PlannerConfig& cfg) {
+    Planner planner(Unicycle{}, ConstantVelocityPredictor{}, small(cfg));
+    Planner::Input in;
+    in.reference.goal = Vec2(14.0, 0.0);
+    in.reference.desired_speed_mps = 0.8;
+    in.time_s = 0.0;
+    in.pedestrians = &group;
+    const auto& r = planner.step(in);
+    EXPECT_EQ(r.guided, cfg.guidance.enabled);
+    if (r.guided) {
+      EXPECT_TRUE(planner.guidance().report().route_found);
+    }
+    return r.reference_goal;
+  };
+  const Vec2 guided = first_reference(PlannerConfig{});
+  EXPECT_GT(std::abs(guided.y()), 0.9) << guided.transpose();
+  EXPECT_LT(guided.norm(), 5.0);  // lookahead_m = 3 m along 1 m cells
+  EXPECT_EQ(first_reference(paper_planner_config()), Vec2(14.0, 0.0));
+  PlannerConfig off;
+  off.guidance.enabled = false;
+  EXPECT_EQ(first_reference(off), Vec2(14.0, 0.0));
 }
 
 TEST(Presets, BadLeverValuesNameTheirField) {
@@ -125,6 +160,9 @@ TEST(Presets, BadLeverValuesNameTheirField) {
   PlannerConfig c;
   c.feedback = static_cast<CalibrationFeedback>(7);
   EXPECT_EQ(field_of(c), "PlannerConfig::feedback");
+  PlannerConfig rg;
+  rg.guidance.crowd_sigma_m = -1.0;
+  EXPECT_EQ(field_of(rg), "RouteGuidanceConfig::crowd_sigma_m");
   PlannerConfig d;
   d.mpc.q_cap_rate_mps = 0.0;
   EXPECT_EQ(field_of(d), "SoftMpcConfig::q_cap_rate_mps");

@@ -370,6 +370,21 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        [](PlannerConfig& c, double v) { c.mpc.lattice_levels = static_cast<int>(v); }},
       {"mpc.lattice_split_steps", true, "steps of the first phase of the lattice guesses",
        [](PlannerConfig& c, double v) { c.mpc.lattice_split_steps = static_cast<int>(v); }},
+      {"guidance.enabled", true, "route guidance of the MPC reference: 0 off, 1 on",
+       [](PlannerConfig& c, double v) { c.guidance.enabled = v != 0.0; }},
+      {"guidance.crowd_weight", false, "route guidance: cost of a metre at a forecast position",
+       [](PlannerConfig& c, double v) { c.guidance.crowd_weight = v; }},
+      {"guidance.crowd_sigma_m", false, "route guidance: width of each forecast position's cost, m",
+       [](PlannerConfig& c, double v) { c.guidance.crowd_sigma_m = v; }},
+      {"guidance.cell_m", false, "route guidance: grid cell size, m",
+       [](PlannerConfig& c, double v) { c.guidance.cell_m = v; }},
+      {"guidance.padding_m", false, "route guidance: grid margin around robot and goal, m",
+       [](PlannerConfig& c, double v) { c.guidance.padding_m = v; }},
+      {"guidance.lookahead_m", false, "route guidance: waypoint distance along the route, m",
+       [](PlannerConfig& c, double v) { c.guidance.lookahead_m = v; }},
+      {"guidance.obstacle_clearance_m", false,
+       "route guidance: cells this close to a static obstacle are closed, m",
+       [](PlannerConfig& c, double v) { c.guidance.obstacle_clearance_m = v; }},
   };
   return keys;
 }
