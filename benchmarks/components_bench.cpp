@@ -19,6 +19,7 @@
 #include "coconav/conformal/horizon_calibrator.hpp"
 #include "coconav/contingency/library.hpp"
 #include "coconav/core/track_history.hpp"
+#include "coconav/guidance/route_guidance.hpp"
 #include "coconav/models/unicycle.hpp"
 #include "coconav/mpc/soft_mpc.hpp"
 #include "coconav/planner.hpp"
@@ -216,6 +217,28 @@ BENCHMARK(BM_Certify)
     ->ArgNames({"peds", "early_exit"})
     ->ArgsProduct({{4, 12, 48}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
+
+/// RouteGuidance::waypoint (the composition's defaults: 1 m cells, 5 m padding) on the recorded
+/// frames: the forecast over J_k at steps 1, H/2 and H priced on the grid, Dijkstra from the
+/// goal, descent from the robot. The planner prices every track (not only J_k), so this is the
+/// cost for that many tracks.
+void BM_RouteGuidance(benchmark::State& state) {
+  const int peds = static_cast<int>(state.range(0));
+  const Trace& t = trace(peds, 12);
+  coconav::RouteGuidance guidance(t.config.guidance);
+  const Unicycle robot;
+  std::size_t i = 0;
+  double cells = 0;
+  for (auto _ : state) {
+    const Frame& f = t.frames[i++ % t.frames.size()];
+    const Vec2 w =
+        guidance.waypoint(robot.position(f.state.data()), f.goal, f.forecast, t.obstacles);
+    benchmark::DoNotOptimize(w.data());
+    cells += guidance.report().cells;
+  }
+  state.counters["cells"] = benchmark::Counter(cells, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_RouteGuidance)->ArgName("peds")->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 
 /// Contingency verification (Algorithm 1 lines 10-15): ContingencyLibrary::generate from x_k and
 /// u_{k-1}, then select_fallback (certify every candidate, argmax m - J_sec, else Z_br).

@@ -8,7 +8,8 @@
 // (150 us soft budget, 50 ms deadline). BM_CycleShapedPenalty is BM_Cycle with the MPC's
 // shaped pedestrian penalty (radius normalisation 0.3 m, closing-speed margin 1 s) and
 // BM_CyclePaper with the paper's Algorithm 1 (paper_planner_config()), BM_CycleUnscaled the
-// composition with every pedestrian scale 1, all at 12 pedestrians and H = 12, so that one run
+// composition with every pedestrian scale 1, BM_CycleUnguided the composition without the route
+// guidance, all at 12 pedestrians and H = 12, so that one run
 // gives the cost ratios of those choices. Each iteration advances the scene
 // by one step (its cost, BM_SceneAdvance, is below 0.5 % of a cycle) and executes the planner's
 // command.
@@ -36,7 +37,8 @@ enum class Variant {
   kPaper,
   kEvasiveContinuations,
   kUnscaled,
-  kLattice
+  kLattice,
+  kUnguided
 };
 
 coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
@@ -49,6 +51,7 @@ coconav::PlannerConfig bench_planner_config(int horizon, bool default_budget,
   }
   if (variant == Variant::kEvasiveContinuations) cfg.filter.evasive_continuations = true;
   if (variant == Variant::kUnscaled) cfg.acceleration_scale_s2pm = 0.0;  // every scale 1
+  if (variant == Variant::kUnguided) cfg.guidance.enabled = false;       // the MPC tracks the goal
   if (variant == Variant::kLattice) {  // the MPC's lattice of initial guesses: 3^4 two-phase
     cfg.mpc.lattice_levels = 3;
     cfg.mpc.lattice_split_steps = 4;
@@ -155,6 +158,13 @@ BENCHMARK(BM_CycleUnscaled)
 // The MPC with the lattice of initial guesses (SoftMpcConfig::lattice_levels).
 void BM_CycleLattice(benchmark::State& state) { run_cycles(state, false, Variant::kLattice); }
 BENCHMARK(BM_CycleLattice)
+    ->ArgNames({"peds", "horizon"})
+    ->Args({12, 12})
+    ->Unit(benchmark::kMicrosecond);
+
+// The composition without the route guidance of the MPC reference (RouteGuidance).
+void BM_CycleUnguided(benchmark::State& state) { run_cycles(state, false, Variant::kUnguided); }
+BENCHMARK(BM_CycleUnguided)
     ->ArgNames({"peds", "horizon"})
     ->Args({12, 12})
     ->Unit(benchmark::kMicrosecond);

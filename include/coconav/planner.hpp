@@ -315,7 +315,7 @@ inline PlannerConfig paper_planner_config() {
   c.mpc = SoftMpcConfig{};  // the paper's objective: no radius normalisation, no closing margin
   c.filter = SafetyFilterConfig{};
   c.nominal_restarts = 0;
-  c.acceleration_scale_s2pm = 0.0;  // every pedestrian scale 1
+  c.acceleration_scale_s2pm = 0.0;     // every pedestrian scale 1
   c.guidance = RouteGuidanceConfig{};  // the MPC tracks the goal itself
   return c;
 }
@@ -392,12 +392,12 @@ struct StepReport {
   Control command = Control::Zero();  ///< u_k, the first control of Z_sel
   Mode mode = Mode::kBraking;         ///< which roll-out was executed
   ContingencyKind contingency = ContingencyKind::kBrake;  ///< when mode == kContingency
-  Certificate nominal;                ///< certificate of Z_nom (invalid when no nominal)
-  Certificate selected;               ///< certificate of Z_sel
-  MpcReport solver;                   ///< report of the relaxed planner (first solve)
-  bool restarted = false;             ///< the relaxed planner was re-solved from a contingency
-  bool restart_selected = false;      ///< ... and its certified roll-out was executed
-  MpcReport restart_solver;           ///< report of that second solve (when restarted)
+  Certificate nominal;            ///< certificate of Z_nom (invalid when no nominal)
+  Certificate selected;           ///< certificate of Z_sel
+  MpcReport solver;               ///< report of the relaxed planner (first solve)
+  bool restarted = false;         ///< the relaxed planner was re-solved from a contingency
+  bool restart_selected = false;  ///< ... and its certified roll-out was executed
+  MpcReport restart_solver;       ///< report of that second solve (when restarted)
   /// The goal the relaxed planner tracked: the guidance waypoint (PlannerConfig::guidance),
   /// or the input's goal. Meaningful when a solve ran.
   Vec2 reference_goal = Vec2::Zero();
@@ -581,9 +581,8 @@ class CoCoNavPlanner {
           d.mode != Mode::kNominal && r.faults.observations_rejected == 0 &&
           !r.faults.deadline_exceeded && chosen->controls.allFinite()) {
         r.restarted = true;
-        r.restart_solver =
-            nominal_.solve_from(in.state.data(), reference, forecast_, q_eff_.data(), obstacles,
-                                u_prev_.data(), chosen->controls.data());
+        r.restart_solver = nominal_.solve_from(in.state.data(), reference, forecast_, q_eff_.data(),
+                                               obstacles, u_prev_.data(), chosen->controls.data());
         const bool in_time =
             r.solver.solve_time_s + r.restart_solver.solve_time_s <= config_.deadline_s;
         r.faults.solver_budget_hit =

@@ -329,15 +329,12 @@ TEST(EvalCoCoNav, SoftOnlyNeverReportsVerification) {
   EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kNominal)], s.steps);
   EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kContingency)], 0);
   EXPECT_EQ(s.mode_counts[static_cast<int>(PlanMode::kBraking)], 0);
-  // With verification on, the composition falls back in some of these crowds (so the check
-  // above can fail).
-  std::int64_t fallbacks = 0;
-  for (std::uint64_t seed = 5; seed < 10; ++seed) {
-    const EpisodeResult c = run(CoCoNavVariant::kCoCoNav, FlowKind::kOpposing, 12, seed, 20.0);
-    fallbacks += c.mode_counts[static_cast<int>(PlanMode::kContingency)] +
-                 c.mode_counts[static_cast<int>(PlanMode::kBraking)];
-  }
-  EXPECT_GT(fallbacks, 0);
+  // The same pipeline with verification on (the paper preset, which soft-only differs from in
+  // `verify` only) falls back in this crowd, so the check above can fail.
+  const EpisodeResult v = run(CoCoNavVariant::kCoCoNavPaper, FlowKind::kOpposing, 8, 5, 20.0);
+  EXPECT_GT(v.mode_counts[static_cast<int>(PlanMode::kContingency)] +
+                v.mode_counts[static_cast<int>(PlanMode::kBraking)],
+            0);
 }
 
 TEST(EvalCoCoNav, LedgerSummaryIsConsistent) {

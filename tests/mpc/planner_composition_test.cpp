@@ -115,8 +115,8 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
 TEST(Guidance, TheCompositionTracksAWaypointAroundTheCrowdAndThePaperPresetTheGoal) {
   std::vector<PedestrianObservation> group;
   TrackId id = 1;
-  for (const Vec2& p : {Vec2(6.0, 0.0), Vec2(6.0, 0.7), Vec2(6.0, -0.7), Vec2(7.0, 0.35),
-                        Vec2(7.0, -0.35)}) {
+  for (const Vec2& p :
+       {Vec2(6.0, 0.0), Vec2(6.0, 0.7), Vec2(6.0, -0.7), Vec2(7.0, 0.35), Vec2(7.0, -0.35)}) {
     group.push_back(PedestrianObservation{id++, p, 0.25});
   }
   const auto first_reference = [&](const PlannerConfig& cfg) {

@@ -12,9 +12,9 @@
 /// the crowd (docs/guidance.md). The guidance takes that decision on a grid: every cell costs
 /// its length, plus crowd_weight times a Gaussian bump of width crowd_sigma_m at each tracked
 /// pedestrian's forecast positions at steps 1, H/2 and H; cells closer than
-/// obstacle_clearance_m to a static obstacle are closed. A Dijkstra search from the goal gives
-/// every cell its cost-to-go, and the waypoint is the point lookahead_m along the steepest
-/// descent from the robot's cell (the goal itself once the route is shorter).
+/// obstacle_clearance_m to a static obstacle are closed. An A* search gives the cheapest route
+/// from the robot's cell to the goal's, and the waypoint is the point lookahead_m along it (the
+/// goal itself once the route is shorter).
 ///
 /// The guidance changes the reference of the relaxed planner only: certification, the
 /// contingencies and the calibrators never see it, so Theorem 1 is unaffected
@@ -53,8 +53,8 @@ struct RouteGuidanceConfig {
   void validate() const {
     detail::require(std::isfinite(cell_m) && cell_m > 0.0, "RouteGuidanceConfig::cell_m",
                     "must be finite and > 0");
-    detail::require(std::isfinite(padding_m) && padding_m >= 0.0,
-                    "RouteGuidanceConfig::padding_m", "must be finite and >= 0");
+    detail::require(std::isfinite(padding_m) && padding_m >= 0.0, "RouteGuidanceConfig::padding_m",
+                    "must be finite and >= 0");
     detail::require(max_cells >= 4, "RouteGuidanceConfig::max_cells", "must be at least 4");
     detail::require(std::isfinite(crowd_weight) && crowd_weight >= 0.0,
                     "RouteGuidanceConfig::crowd_weight", "must be finite and >= 0");
@@ -72,7 +72,8 @@ struct RouteGuidanceReport {
   bool route_found = false;  ///< the robot's cell (or a neighbour) reaches the goal's cell
   double cell_m = 0.0;       ///< cell size used (cell_m, or coarser to fit max_cells), metres
   int cells = 0;             ///< grid cells searched
-  /// Cost-to-go of the robot's position (metres of free space equivalent); +inf without route.
+  /// Cost of the route from the robot's cell to the goal's (metres of free space equivalent);
+  /// +inf without route.
   double route_cost = std::numeric_limits<double>::infinity();
   Vec2 waypoint = Vec2::Zero();  ///< the returned point, metres
 };
@@ -87,6 +88,8 @@ class RouteGuidance {
     const auto n = static_cast<std::size_t>(config_.max_cells);
     cost_.assign(n, 0.0);
     dist_.assign(n, 0.0);
+    parent_.assign(n, -1);
+    path_.assign(n, 0);
     heap_.reserve(8 * n + 1);  // lazy deletion: at most one push per improving relaxation
   }
 
@@ -104,8 +107,10 @@ class RouteGuidance {
     if (!robot.allFinite() || !goal.allFinite()) return goal;
     if (!layout(robot, goal)) return goal;
     fill_costs(forecast, obstacles);
-    search(cell_of(goal));
-    return descend(robot, goal);
+    const int start = cell_of(robot);
+    const int target = cell_of(goal);
+    if (!search(start, target)) return goal;  // no route: the relaxed planner gets the goal
+    return follow(robot, goal, start, target);
   }
 
  private:
@@ -129,7 +134,9 @@ class RouteGuidance {
   }
 
   Vec2 centre(int c) const noexcept {
-    return Vec2(x0_ + (c % nx_) * cell_, y0_ + (c / nx_) * cell_);
+    const int ix = c % nx_;
+    const int iy = c / nx_;  // row index: integer division intended
+    return Vec2(x0_ + ix * cell_, y0_ + iy * cell_);
   }
   int cell_of(const Vec2& p) const noexcept {
     const long ix = std::lround((p.x() - x0_) / cell_);
@@ -142,10 +149,11 @@ class RouteGuidance {
   void fill_costs(const Forecast& forecast, const StaticObstacles& obstacles) noexcept {
     const int n = nx_ * ny_;
     std::fill(cost_.begin(), cost_.begin() + n, 1.0);
-    // Crowd bumps, splatted within 3 sigma of each forecast position.
+    // Crowd bumps, splatted within 3 sigma of each forecast position; the Gaussian is
+    // separable, so one row and one column of factors serve the whole square.
     const double sigma = config_.crowd_sigma_m;
     const double inv = 1.0 / (2.0 * sigma * sigma);
-    const int reach = static_cast<int>(std::ceil(3.0 * sigma / cell_));
+    const int reach = std::min(kMaxReach, static_cast<int>(std::ceil(3.0 * sigma / cell_)));
     const int h = forecast.horizon();
     const int steps[3] = {1, std::max(1, h / 2), h};
     if (config_.crowd_weight > 0.0 && h >= 1) {
@@ -154,56 +162,98 @@ class RouteGuidance {
           if (s > 0 && steps[s] == steps[s - 1]) continue;
           const Vec2& q = forecast.at(j, steps[s]);
           if (!q.allFinite()) continue;
-          const long qx = std::lround((q.x() - x0_) / cell_);
-          const long qy = std::lround((q.y() - y0_) / cell_);
-          for (long iy = std::max<long>(0, qy - reach); iy <= std::min<long>(ny_ - 1, qy + reach);
-               ++iy) {
-            for (long ix = std::max<long>(0, qx - reach);
-                 ix <= std::min<long>(nx_ - 1, qx + reach); ++ix) {
-              const double dx = x0_ + static_cast<double>(ix) * cell_ - q.x();
-              const double dy = y0_ + static_cast<double>(iy) * cell_ - q.y();
-              cost_[static_cast<std::size_t>(iy * nx_ + ix)] +=
-                  config_.crowd_weight * std::exp(-(dx * dx + dy * dy) * inv);
-            }
+          const double fx = (q.x() - x0_) / cell_;
+          const double fy = (q.y() - y0_) / cell_;
+          // Positions far outside the grid add nothing (and must not overflow the indices).
+          if (!(fx > -reach - 1.0 && fx < nx_ + reach + 1.0 && fy > -reach - 1.0 &&
+                fy < ny_ + reach + 1.0)) {
+            continue;
+          }
+          const long qx = std::lround(fx);
+          const long qy = std::lround(fy);
+          const long ax = std::max<long>(0, qx - reach);
+          const long bx = std::min<long>(nx_ - 1, qx + reach);
+          const long ay = std::max<long>(0, qy - reach);
+          const long by = std::min<long>(ny_ - 1, qy + reach);
+          if (ax > bx || ay > by) continue;
+          for (long ix = ax; ix <= bx; ++ix) {
+            const double dx = x0_ + static_cast<double>(ix) * cell_ - q.x();
+            gx_[static_cast<std::size_t>(ix - ax)] = std::exp(-dx * dx * inv);
+          }
+          for (long iy = ay; iy <= by; ++iy) {
+            const double dy = y0_ + static_cast<double>(iy) * cell_ - q.y();
+            const double wy = config_.crowd_weight * std::exp(-dy * dy * inv);
+            double* row = cost_.data() + iy * nx_;
+            for (long ix = ax; ix <= bx; ++ix)
+              row[ix] += wy * gx_[static_cast<std::size_t>(ix - ax)];
           }
         }
       }
     }
-    if (obstacles.empty()) return;
+    // Static obstacles close the cells within obstacle_clearance_m, each visiting only the
+    // cells of its bounding box. A non-finite obstacle closes nothing.
     const double clear = config_.obstacle_clearance_m;
-    for (int c = 0; c < n; ++c) {
-      const Vec2 p = centre(c);
-      bool closed = false;
-      for (const DiscObstacle& d : obstacles.discs) {
-        if ((p - d.center).norm() - d.radius_m < clear) {
-          closed = true;
-          break;
-        }
-      }
-      for (std::size_t s = 0; !closed && s < obstacles.segments.size(); ++s) {
-        const SegmentObstacle& seg = obstacles.segments[s];
-        closed = distance_to_segment(p, seg.a, seg.b) < clear;
-      }
-      // A NaN obstacle compares false everywhere and closes nothing.
-      if (closed) cost_[static_cast<std::size_t>(c)] = std::numeric_limits<double>::infinity();
+    for (const DiscObstacle& d : obstacles.discs) {
+      const double r = d.radius_m + clear;
+      close_box(d.center, d.center, r,
+                [&](const Vec2& p) noexcept { return (p - d.center).norm() - d.radius_m < clear; });
+    }
+    for (const SegmentObstacle& seg : obstacles.segments) {
+      close_box(seg.a, seg.b, clear, [&](const Vec2& p) noexcept {
+        return distance_to_segment(p, seg.a, seg.b) < clear;
+      });
     }
   }
 
-  // Dijkstra from `start` over the 8-neighbourhood; an edge costs its length times the mean of
-  // its two cells' costs. Closed cells are never entered (the start is, if it is closed).
-  void search(int start) noexcept {
+  // Closes every cell of the box spanned by a and b grown by `grow` for which `inside` holds.
+  template <class Inside>
+  void close_box(const Vec2& a, const Vec2& b, double grow, Inside&& inside) noexcept {
+    const double lx = (std::min(a.x(), b.x()) - grow - x0_) / cell_;
+    const double hx = (std::max(a.x(), b.x()) + grow - x0_) / cell_;
+    const double ly = (std::min(a.y(), b.y()) - grow - y0_) / cell_;
+    const double hy = (std::max(a.y(), b.y()) + grow - y0_) / cell_;
+    if (!(std::isfinite(lx) && std::isfinite(hx) && std::isfinite(ly) && std::isfinite(hy))) return;
+    if (hx < 0.0 || hy < 0.0 || lx > nx_ - 1.0 || ly > ny_ - 1.0) return;
+    const int ax = static_cast<int>(std::max(0.0, std::floor(lx)));
+    const int bx = static_cast<int>(std::min(nx_ - 1.0, std::ceil(hx)));
+    const int ay = static_cast<int>(std::max(0.0, std::floor(ly)));
+    const int by = static_cast<int>(std::min(ny_ - 1.0, std::ceil(hy)));
+    for (int iy = ay; iy <= by; ++iy) {
+      for (int ix = ax; ix <= bx; ++ix) {
+        const int c = iy * nx_ + ix;
+        if (inside(centre(c))) cost_[static_cast<std::size_t>(c)] = kClosed;
+      }
+    }
+  }
+
+  // A* from the robot's cell to the goal's over the 8-neighbourhood: an edge costs its length
+  // times the mean of its two cells' costs (every cell costs at least 1 per metre, so the
+  // octile distance is an admissible and consistent heuristic and the route found is the
+  // cheapest). Closed cells are never entered; the start is left even when it is closed (a
+  // robot inside an obstacle's clearance). Returns false when the goal's cell is unreachable.
+  bool search(int start, int target) noexcept {
     const int n = nx_ * ny_;
-    std::fill(dist_.begin(), dist_.begin() + n, std::numeric_limits<double>::infinity());
+    std::fill(dist_.begin(), dist_.begin() + n, kClosed);
+    std::fill(parent_.begin(), parent_.begin() + n, -1);
     heap_.clear();
+    const int tx = target % nx_;
+    const int ty = target / nx_;
+    const auto heuristic = [&](int c) noexcept {
+      const int dx = std::abs(c % nx_ - tx);
+      const int dy = std::abs(c / nx_ - ty);
+      return cell_ * (std::max(dx, dy) + (kSqrt2 - 1.0) * std::min(dx, dy));
+    };
     dist_[static_cast<std::size_t>(start)] = 0.0;
-    heap_.push_back(Entry{0.0, start});
+    heap_.push_back(Entry{heuristic(start), start});
     const auto later = [](const Entry& a, const Entry& b) noexcept { return a.d > b.d; };
-    const double diag = std::sqrt(2.0) * cell_;
+    const double diag = kSqrt2 * cell_;
     while (!heap_.empty()) {
       std::pop_heap(heap_.begin(), heap_.end(), later);
       const Entry e = heap_.back();
       heap_.pop_back();
-      if (e.d > dist_[static_cast<std::size_t>(e.c)]) continue;  // stale entry
+      const double g = dist_[static_cast<std::size_t>(e.c)];
+      if (e.d > g + heuristic(e.c) + 1e-9 * (1.0 + g)) continue;  // stale entry
+      if (e.c == target) return true;
       const int cx = e.c % nx_;
       const int cy = e.c / nx_;
       const double here = cost_[static_cast<std::size_t>(e.c)];
@@ -214,73 +264,66 @@ class RouteGuidance {
         const int a = ay * nx_ + ax;
         const double there = cost_[static_cast<std::size_t>(a)];
         if (!std::isfinite(there)) continue;
-        const double step = (k < 4 ? cell_ : diag) * 0.5 * (std::isfinite(here) ? here + there
-                                                                                : 2.0 * there);
-        const double nd = e.d + step;
+        const double step =
+            (k < 4 ? cell_ : diag) * 0.5 * (std::isfinite(here) ? here + there : 2.0 * there);
+        const double nd = g + step;
         if (nd < dist_[static_cast<std::size_t>(a)] && heap_.size() < heap_.capacity()) {
           dist_[static_cast<std::size_t>(a)] = nd;
-          heap_.push_back(Entry{nd, a});
+          parent_[static_cast<std::size_t>(a)] = e.c;
+          heap_.push_back(Entry{nd + heuristic(a), a});
           std::push_heap(heap_.begin(), heap_.end(), later);
         }
       }
     }
+    return false;
   }
 
-  // Steepest descent of the cost-to-go from the robot's cell, lookahead_m of path length.
-  Vec2 descend(const Vec2& robot, const Vec2& goal) noexcept {
-    const int target = cell_of(goal);
-    int c = cell_of(robot);
-    // A robot inside an obstacle's clearance (or outside every route) starts from its best
-    // neighbour.
-    if (!std::isfinite(dist_[static_cast<std::size_t>(c)])) {
-      const int next = best_neighbour(c);
-      if (next == c) return goal;  // no route: the relaxed planner gets the goal itself
-      c = next;
+  // The route from the robot's cell to the goal's (parent pointers, reversed into path_), and
+  // the point lookahead_m along it.
+  Vec2 follow(const Vec2& robot, const Vec2& goal, int start, int target) noexcept {
+    int len = 0;
+    for (int c = target; c >= 0 && len < static_cast<int>(path_.size());
+         c = parent_[static_cast<std::size_t>(c)]) {
+      path_[static_cast<std::size_t>(len++)] = c;
+      if (c == start) break;
     }
     report_.route_found = true;
-    report_.route_cost = dist_[static_cast<std::size_t>(c)];
-    double travelled = (centre(c) - robot).norm();
-    while (c != target && travelled < config_.lookahead_m) {
-      const int next = best_neighbour(c);
-      if (next == c) break;  // a local minimum cannot occur in a Dijkstra field; guard anyway
-      travelled += (centre(next) - centre(c)).norm();
-      c = next;
-    }
-    if (c == target) return goal;
-    report_.waypoint = centre(c);
-    return report_.waypoint;
-  }
-
-  int best_neighbour(int c) const noexcept {
-    const int cx = c % nx_;
-    const int cy = c / nx_;
-    int best = c;
-    double bd = dist_[static_cast<std::size_t>(c)];
-    for (int k = 0; k < 8; ++k) {
-      const int ax = cx + kDx[k];
-      const int ay = cy + kDy[k];
-      if (ax < 0 || ay < 0 || ax >= nx_ || ay >= ny_) continue;
-      const int a = ay * nx_ + ax;
-      if (dist_[static_cast<std::size_t>(a)] < bd) {
-        bd = dist_[static_cast<std::size_t>(a)];
-        best = a;
+    report_.route_cost = dist_[static_cast<std::size_t>(target)];
+    // path_[len - 1] is the start, path_[0] the target.
+    double travelled = 0.0;
+    Vec2 prev = robot;
+    for (int i = len - 2; i >= 0; --i) {
+      const int c = path_[static_cast<std::size_t>(i)];
+      if (c == target) return goal;
+      const Vec2 p = centre(c);
+      travelled += (p - prev).norm();
+      prev = p;
+      if (travelled >= config_.lookahead_m) {
+        report_.waypoint = p;
+        return report_.waypoint;
       }
     }
-    return best;
+    return goal;  // the route is shorter than the lookahead (or the robot is in the goal's cell)
   }
 
   struct Entry {
     double d;
     int c;
   };
+  static constexpr int kMaxReach = 64;  // cells of a bump's half-width (3 sigma), at most
+  static constexpr double kClosed = std::numeric_limits<double>::infinity();
+  static constexpr double kSqrt2 = 1.4142135623730951;
   static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
 
   RouteGuidanceConfig config_;
   RouteGuidanceReport report_;
   std::vector<double> cost_;
-  std::vector<double> dist_;
+  std::vector<double> dist_;  ///< cost from the robot's cell (A*'s g)
+  std::vector<int> parent_;
+  std::vector<int> path_;
   std::vector<Entry> heap_;
+  std::vector<double> gx_ = std::vector<double>(2 * kMaxReach + 1, 0.0);
   double x0_ = 0.0;
   double y0_ = 0.0;
   double cell_ = 1.0;
