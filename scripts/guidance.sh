@@ -8,7 +8,7 @@
 # Writes results/guidance/seed<S>/{open,corridor}/lever<i>_<mode>.json and prints one Markdown
 # table per seed and scene.
 # Usage: scripts/guidance.sh [build-dir]  (env SEEDS, default "11000 5000"; TRIALS, default 40;
-# THREADS, default 2). About 8 minutes on 2 cores.
+# THREADS, default 2). About 4 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-${COCONAV_BUILD_DIR:-build/release}}"
