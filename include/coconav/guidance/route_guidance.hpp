@@ -69,7 +69,7 @@ struct RouteGuidanceConfig {
 
 /// What the last RouteGuidance::waypoint() call found.
 struct RouteGuidanceReport {
-  bool route_found = false;  ///< the robot's cell (or a neighbour) reaches the goal's cell
+  bool route_found = false;  ///< the goal's cell is reachable from the robot's cell
   double cell_m = 0.0;       ///< cell size used (cell_m, or coarser to fit max_cells), metres
   int cells = 0;             ///< grid cells searched
   /// Cost of the route from the robot's cell to the goal's (metres of free space equivalent);
