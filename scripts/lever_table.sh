@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The lever table of docs/results.md: the `coconav` composition with one lever reverted to the
-# paper's Algorithm 1 at a time (and two deployment settings), on the development seeds 1-20,
-# 12 pedestrians, the three flows, robot-blind and robot-aware crowds. Writes
+# paper's Algorithm 1 at a time (or route guidance off, a deployment setting, a measured
+# option), on the development seeds 1-20, 12 pedestrians, the three flows, robot-blind and
+# robot-aware crowds. Writes
 # results/levers/<name>_<mode>.json and prints the Markdown table (scripts/make_lever_table.py).
 # Usage: scripts/lever_table.sh [build-dir]  (env TRIALS, default 20; THREADS, default 2)
 set -euo pipefail
@@ -27,6 +28,7 @@ levers=(
   "MPC margin buffer 0.1 m|coconav|mpc.margin_buffer_m=0.1|"
   "no closing-speed margin|coconav|mpc.closing_margin_s=0|"
   "without the clearance set (the three above)|coconav|calibrator.cpi.proportional_k_i=0 calibrator.cpi.k_i=5 mpc.margin_buffer_m=0.1 mpc.closing_margin_s=0|"
+  "no route guidance|coconav|guidance.enabled=0|"
   "radius-normalised MPC penalty (0.3 m)|coconav|mpc.radius_weight_scale_m=0.3|"
   "MPC lattice of initial guesses (3 levels, split 4)|coconav|mpc.lattice_levels=3 mpc.lattice_split_steps=4|"
   "evasive continuations|coconav|filter.evasive_continuations=1|"
