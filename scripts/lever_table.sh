@@ -5,7 +5,8 @@
 # option), on the development seeds 1-20, 12 pedestrians, the three flows, robot-blind and
 # robot-aware crowds. Writes
 # results/levers/<name>_<mode>.json and prints the Markdown table (scripts/make_lever_table.py).
-# Usage: scripts/lever_table.sh [build-dir]  (env TRIALS, default 20; THREADS, default 2)
+# Usage: scripts/lever_table.sh [build-dir]  (env TRIALS, default 20; THREADS, default 2;
+# SCENE=corridor runs every row in the walled corridor, --side-walls, into results/levers_corridor)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-${COCONAV_BUILD_DIR:-build/release}}"
@@ -13,6 +14,12 @@ app="$build/examples/coconav_crowdnav"
 [ -x "$app" ] || { echo "build $app first (scripts/demo.sh builds it)" >&2; exit 2; }
 trials="${TRIALS:-20}"
 threads="${THREADS:-2}"
+scene="${SCENE:-open}"
+case "$scene" in
+  open) walls="" out=results/levers ;;
+  corridor) walls="--side-walls" out=results/levers_corridor ;;
+  *) echo "SCENE must be open or corridor" >&2; exit 2 ;;
+esac
 # name|method|--set overrides (space separated)|extra flags
 levers=(
   "coconav|coconav||"
@@ -42,5 +49,7 @@ levers=(
 )
 # shellcheck source=scripts/table_rows.sh
 . scripts/table_rows.sh
-run_table_rows "$app" results/levers 1 "$trials" "$threads" "${levers[@]}"
-/usr/bin/python3 scripts/make_lever_table.py results/levers
+rows=()
+for entry in "${levers[@]}"; do rows+=("$entry${walls:+ $walls}"); done
+run_table_rows "$app" "$out" 1 "$trials" "$threads" "${rows[@]}"
+/usr/bin/python3 scripts/make_lever_table.py "$out"
