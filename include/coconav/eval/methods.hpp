@@ -8,7 +8,8 @@
 /// used by the tables: coconav (the library's composition), coconav-paper (Algorithm 1),
 /// coconav-oracle (coconav with true future positions), mppi, acp-mpc, st-planner, soft-only,
 /// quasi-hard, pcontrol-mpc, aci-mpc (ablations of coconav-paper). "straight" (GoalSeekingPlanner)
-/// is a sanity reference only.
+/// is a sanity reference only; "search-oracle", "search-oracle-h12" and "search-cv"
+/// (SearchReferencePlanner) are feasibility references that read the simulator's true futures.
 
 #include <functional>
 #include <memory>
@@ -21,6 +22,7 @@
 #include "coconav/eval/goal_seeking.hpp"
 #include "coconav/eval/mppi.hpp"
 #include "coconav/eval/planner_interface.hpp"
+#include "coconav/eval/search_reference.hpp"
 #include "coconav/eval/st_planner.hpp"
 
 namespace coconav::eval {
@@ -76,6 +78,23 @@ inline const std::vector<MethodEntry>& method_registry() {
                    return std::make_unique<GoalSeekingPlanner>(c);
                  },
                  true, false});
+    // Feasibility references (search_reference.hpp): 4 s against the true futures, the same
+    // with the 2.4 s forecast horizon, and 4 s against constant-velocity extrapolations of the
+    // true current velocities.
+    const auto search_entry = [](const char* name, int steps, bool constant_velocity) {
+      return MethodEntry{
+          name,
+          [name, steps, constant_velocity](const MethodOptions&) -> std::unique_ptr<Planner> {
+            SearchReferenceConfig c;
+            c.horizon_steps = steps;
+            c.constant_velocity = constant_velocity;
+            return std::make_unique<SearchReferencePlanner>(c, name);
+          },
+          true, false};
+    };
+    r.push_back(search_entry("search-oracle", 20, false));
+    r.push_back(search_entry("search-oracle-h12", 12, false));
+    r.push_back(search_entry("search-cv", 20, true));
     // Baselines (paper Table I order), then CoCoNav and its ablations.
     r.push_back({"st-planner",
                  [](const MethodOptions& o) -> std::unique_ptr<Planner> {
@@ -134,7 +153,8 @@ inline const std::vector<MethodEntry>& method_registry() {
   return registry;
 }
 
-/// Names of the registered methods; `include_references` adds "straight".
+/// Names of the registered methods; `include_references` adds the references ("straight", the
+/// search references and the predictor variants).
 inline std::vector<std::string> method_names(bool include_references = false) {
   std::vector<std::string> names;
   for (const MethodEntry& e : method_registry())

@@ -1,0 +1,215 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file
+/// `SearchReferencePlanner` ("search-oracle", "search-oracle-h12", "search-cv"): an exhaustive
+/// search over three-segment command sequences against the simulator's true pedestrian futures.
+/// A feasibility reference, not a method: it reads PlanningInput::future (the oracle), has no
+/// calibration, no certificate and no ledger, and costs about 5 ms per cycle. It answers "can
+/// this robot get through this crowd at all?", so that a failure of the composition can be put
+/// on the scene, the forecasts or the planner (docs/results.md, "Can the corridor be crossed").
+///
+/// Each cycle it rolls out every sequence of three held commands (v, omega) from a grid (by
+/// default v in {0, 0.5, 1} m/s x omega in {-1, -0.5, 0, 0.5, 1} rad/s, 15^3 = 3375 sequences)
+/// over `horizon_steps` steps of dt, through the same acceleration-limited unicycle as the
+/// simulator, and measures the smallest surface clearance to every pedestrian (radius sum
+/// subtracted) and to every static obstacle. Pedestrian positions are the oracle's for
+/// tau = 1..H and are extrapolated at the velocity of the last two oracle steps beyond H (or,
+/// with `constant_velocity`, the oracle's first step extrapolated at constant velocity over the
+/// whole horizon: a constant-velocity predictor that knows each walker's true current velocity).
+/// A sequence is feasible when its pedestrian clearance stays >= `margin_m` + `margin_rate_mps`
+/// t and its obstacle clearance >= `obstacle_margin_m` at every step. The first command of the
+/// feasible sequence that comes closest to the goal (distance + `time_weight_mps` x t, minimised
+/// over the roll-out) is executed; when none is feasible, the one with the largest pedestrian
+/// clearance, and the step is reported as N_k = 1 (mode kContingency).
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "coconav/core/error.hpp"
+#include "coconav/eval/planner_interface.hpp"
+
+namespace coconav::eval {
+
+struct SearchReferenceConfig {
+  int horizon_steps = 20;           ///< search horizon, steps of dt (4 s at 0.2 s)
+  double margin_m = 0.2;            ///< required surface clearance to pedestrians, metres
+  double margin_rate_mps = 0.0;     ///< margin growth with look-ahead time, m/s
+  double obstacle_margin_m = 0.05;  ///< required surface clearance to static obstacles, metres
+  double time_weight_mps = 0.05;    ///< m/s: cost = min_t (||p_t - goal|| + time_weight t)
+  bool constant_velocity = false;   ///< extrapolate the oracle's first step instead
+  std::vector<double> speeds_mps{0.0, 0.5, 1.0};
+  std::vector<double> yaw_rates_radps{-1.0, -0.5, 0.0, 0.5, 1.0};
+
+  /// @throws ConfigError naming the first invalid field.
+  void validate() const {
+    using coconav::detail::require;
+    require(horizon_steps >= 3 && horizon_steps <= 200, "SearchReferenceConfig::horizon_steps",
+            "must be in [3, 200]");
+    require(std::isfinite(margin_m), "SearchReferenceConfig::margin_m", "must be finite");
+    require(std::isfinite(margin_rate_mps) && margin_rate_mps >= 0.0,
+            "SearchReferenceConfig::margin_rate_mps", "must be finite and >= 0");
+    require(std::isfinite(obstacle_margin_m), "SearchReferenceConfig::obstacle_margin_m",
+            "must be finite");
+    require(std::isfinite(time_weight_mps) && time_weight_mps >= 0.0,
+            "SearchReferenceConfig::time_weight_mps", "must be finite and >= 0");
+    require(!speeds_mps.empty() && speeds_mps.size() <= 16, "SearchReferenceConfig::speeds_mps",
+            "must hold 1 to 16 values");
+    require(!yaw_rates_radps.empty() && yaw_rates_radps.size() <= 16,
+            "SearchReferenceConfig::yaw_rates_radps", "must hold 1 to 16 values");
+    for (double v : speeds_mps)
+      require(std::isfinite(v), "SearchReferenceConfig::speeds_mps", "must be finite");
+    for (double w : yaw_rates_radps)
+      require(std::isfinite(w), "SearchReferenceConfig::yaw_rates_radps", "must be finite");
+  }
+};
+
+class SearchReferencePlanner final : public Planner {
+ public:
+  explicit SearchReferencePlanner(const SearchReferenceConfig& config = SearchReferenceConfig{},
+                                  std::string name = "search-oracle")
+      : config_(config), name_(std::move(name)) {
+    config_.validate();
+  }
+
+  std::string name() const override { return name_; }
+  bool wants_future() const override { return true; }
+  void reset(const EpisodeContext& context) override { context_ = context; }
+
+  PlanningOutput plan(const PlanningInput& in) override {
+    PlanningOutput out;
+    out.mode = PlanMode::kNominal;
+    const int h = config_.horizon_steps;
+    const double dt = in.dt_s;
+    load_pedestrians(in, h);
+
+    const int nv = static_cast<int>(config_.speeds_mps.size());
+    const int nw = static_cast<int>(config_.yaw_rates_radps.size());
+    const int options = nv * nw;
+    // Three segments: steps [0, h/4], (h/4, h/2 + 1], (h/2 + 1, h - 1].
+    const int seg_end[3] = {h / 4, h / 2 + 1, h - 1};
+    const double rsum = context_.robot_radius_m + context_.pedestrian_radius_m;
+    const RobotLimits& lim = context_.limits;
+
+    bool any_feasible = false;
+    double best_cost = std::numeric_limits<double>::infinity();
+    double best_clear = -std::numeric_limits<double>::infinity();
+    int best_feasible = 0, best_fallback = 0;
+    for (int a = 0; a < options; ++a) {
+      for (int b = 0; b < options; ++b) {
+        for (int c = 0; c < options; ++c) {
+          const int ids[3] = {a, b, c};
+          double x = in.robot.x, y = in.robot.y, th = in.robot.theta, v = in.robot.v,
+                 w = in.robot.omega;
+          double slack = std::numeric_limits<double>::infinity();  // clearance - margin
+          double cost = std::numeric_limits<double>::infinity();
+          bool obstacle_ok = true;
+          int seg = 0;
+          for (int t = 0; t < h; ++t) {
+            while (t > seg_end[seg]) ++seg;
+            const double vc = config_.speeds_mps[static_cast<std::size_t>(ids[seg] / nw)];
+            const double wc = config_.yaw_rates_radps[static_cast<std::size_t>(ids[seg] % nw)];
+            v += std::clamp(vc - v, -lim.a_max_mps2 * dt, lim.a_max_mps2 * dt);
+            w += std::clamp(wc - w, -lim.alpha_max_radps2 * dt, lim.alpha_max_radps2 * dt);
+            v = std::clamp(v, lim.v_min_mps, lim.v_max_mps);
+            w = std::clamp(w, -lim.omega_max_radps, lim.omega_max_radps);
+            th += w * dt;
+            x += v * std::cos(th) * dt;
+            y += v * std::sin(th) * dt;
+            const Vec2 p(x, y);
+            const double look = (t + 1) * dt;
+            cost = std::min(cost, (p - in.goal).norm() + config_.time_weight_mps * look);
+            const double need = config_.margin_m + config_.margin_rate_mps * look;
+            for (int j = 0; j < num_peds_; ++j)
+              slack = std::min(slack, (p - ped(j, t + 1)).norm() - rsum - need);
+            if (obstacle_ok && in.obstacles != nullptr)
+              obstacle_ok = obstacle_clearance(p, *in.obstacles) >= config_.obstacle_margin_m;
+          }
+          if (!obstacle_ok) slack = std::min(slack, -1e3);
+          if (slack >= 0.0 && cost < best_cost) {
+            any_feasible = true;
+            best_cost = cost;
+            best_feasible = a;
+          }
+          // Fallback ranking: clearance first, progress as a tie-break.
+          const double rank = slack - 0.01 * cost;
+          if (rank > best_clear) {
+            best_clear = rank;
+            best_fallback = a;
+          }
+        }
+      }
+    }
+    const int chosen = any_feasible ? best_feasible : best_fallback;
+    out.v_cmd = config_.speeds_mps[static_cast<std::size_t>(chosen / nw)];
+    out.omega_cmd = config_.yaw_rates_radps[static_cast<std::size_t>(chosen % nw)];
+    out.no_certified_action = !any_feasible;
+    if (!any_feasible) out.mode = PlanMode::kContingency;
+    return out;
+  }
+
+ private:
+  /// Pedestrian positions at steps 1..h (index t), from PlanningInput::future.
+  void load_pedestrians(const PlanningInput& in, int h) {
+    num_peds_ = 0;
+    peds_.clear();
+    if (in.future == nullptr || in.pedestrians == nullptr) return;
+    const std::vector<PredictedTrack>& fut = *in.future;
+    num_peds_ = static_cast<int>(fut.size());
+    peds_.assign(static_cast<std::size_t>(num_peds_) * static_cast<std::size_t>(h + 1),
+                 Vec2::Zero());
+    for (int j = 0; j < num_peds_; ++j) {
+      const std::vector<Vec2>& f = fut[static_cast<std::size_t>(j)].positions;
+      const int n = static_cast<int>(f.size());
+      Vec2 now = j < static_cast<int>(in.pedestrians->size())
+                     ? (*in.pedestrians)[static_cast<std::size_t>(j)].position
+                     : (n > 0 ? f[0] : Vec2::Zero());
+      if (n == 0) {
+        for (int t = 0; t <= h; ++t) ped(j, t) = now;
+        continue;
+      }
+      const Vec2 step_last =
+          n >= 2 ? Vec2(f[static_cast<std::size_t>(n - 1)] - f[static_cast<std::size_t>(n - 2)])
+                 : Vec2(f[0] - now);
+      ped(j, 0) = now;
+      for (int t = 1; t <= h; ++t) {
+        if (config_.constant_velocity) {
+          ped(j, t) = now + static_cast<double>(t) * (f[0] - now);
+        } else if (t <= n) {
+          ped(j, t) = f[static_cast<std::size_t>(t - 1)];
+        } else {
+          ped(j, t) = f[static_cast<std::size_t>(n - 1)] + static_cast<double>(t - n) * step_last;
+        }
+      }
+    }
+  }
+
+  double obstacle_clearance(const Vec2& p, const StaticObstacles& obs) const {
+    double d = std::numeric_limits<double>::infinity();
+    for (const DiscObstacle& o : obs.discs)
+      d = std::min(d, (p - o.center).norm() - context_.robot_radius_m - o.radius_m);
+    for (const SegmentObstacle& s : obs.segments) {
+      const Vec2 ab = s.b - s.a;
+      const double len2 = ab.squaredNorm();
+      const double u = len2 > 0.0 ? std::clamp((p - s.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      d = std::min(d, (p - (s.a + u * ab)).norm() - context_.robot_radius_m);
+    }
+    return d;
+  }
+
+  Vec2& ped(int j, int t) {
+    return peds_[static_cast<std::size_t>(j) * static_cast<std::size_t>(config_.horizon_steps + 1) +
+                 static_cast<std::size_t>(t)];
+  }
+
+  SearchReferenceConfig config_;
+  std::string name_;
+  EpisodeContext context_;
+  std::vector<Vec2> peds_;
+  int num_peds_ = 0;
+};
+
+}  // namespace coconav::eval
