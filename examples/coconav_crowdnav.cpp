@@ -35,6 +35,8 @@ const char* kUsage =
     "  --exit-clearance M  flows: a pedestrian leaving the area within M metres of the robot\n"
     "                    walks on and respawns only once M metres away (default 0: respawn\n"
     "                    on crossing the exit line)\n"
+    "  --spawn-clearance M  a pedestrian (re)spawns where it keeps M metres of surface\n"
+    "                    clearance to the robot where the entry line allows (default 1)\n"
     "  --side-walls      the robot's map is a walled corridor: x = 0 and x = 10, closed 1 m\n"
     "                    behind the start and 1 m past the goal; the robot must traverse the\n"
     "                    crowd instead of walking around it; the pedestrians ignore the walls\n"
@@ -141,6 +143,7 @@ int main(int argc, char** argv) {
        continuous = false;
   double time_limit = 90.0;
   double exit_clearance = 0.0;
+  double spawn_clearance = 1.0;
   bool side_walls = false;
   std::string json_path, csv_path, figures_dir;
   std::string method_arg = "all";
@@ -189,6 +192,12 @@ int main(int argc, char** argv) {
       exit_clearance = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !std::isfinite(exit_clearance) || exit_clearance < 0.0)
         usage_error("--exit-clearance must be a finite number >= 0, got '" + v + "'");
+    } else if (arg == "--spawn-clearance") {
+      const std::string v = value();
+      char* end = nullptr;
+      spawn_clearance = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(spawn_clearance) || spawn_clearance <= 0.0)
+        usage_error("--spawn-clearance must be a finite number > 0, got '" + v + "'");
     } else if (arg == "--side-walls") {
       side_walls = true;
     } else if (arg == "--continuous") {
@@ -253,6 +262,7 @@ int main(int argc, char** argv) {
       batch.scenario.shift.enabled = shift;
       batch.scenario.robot_aware = robot_aware;
       batch.scenario.exit_clearance_m = exit_clearance;
+      batch.scenario.spawn_robot_clearance_m = spawn_clearance;
       batch.scenario.side_walls = side_walls;
       batch.episode.time_limit_s = time_limit;
       batch.episode.record_trace = !figures_dir.empty();
@@ -298,6 +308,7 @@ int main(int argc, char** argv) {
           << ",\"robot_aware\":" << (robot_aware ? "true" : "false")
           << ",\"continuous\":" << (continuous ? "true" : "false")
           << ",\"exit_clearance_m\":" << ev::json_number(exit_clearance)
+          << ",\"spawn_clearance_m\":" << ev::json_number(spawn_clearance)
           << ",\"side_walls\":" << (side_walls ? "true" : "false")
           << ",\"time_limit_s\":" << ev::json_number(time_limit)
           << ",\"planning_dt_s\":" << ev::json_number(batch.episode.planning_dt_s)

@@ -54,6 +54,16 @@ case "$mode" in
         echo "FAIL --exit-clearance $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
       fi
     done
+    for v in 0 -2 near; do
+      rc=0
+      "$app" --quiet --trials 1 --peds 4 --scenario opposing --method coconav \
+        --spawn-clearance "$v" > "$tmp/out" 2> "$tmp/err" || rc=$?
+      if [ "$rc" = 2 ] && head -n 1 "$tmp/err" | grep -q -- "--spawn-clearance" && [ ! -s "$tmp/out" ]; then
+        echo "ok   --spawn-clearance $v: $(head -n 1 "$tmp/err")"
+      else
+        echo "FAIL --spawn-clearance $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
+      fi
+    done
     # The whole text first: grep -q on a pipe may exit before the app has written it all, and
     # the app's SIGPIPE then fails the pipeline (pipefail).
     "$app" --help > "$tmp/help"

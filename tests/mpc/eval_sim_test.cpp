@@ -225,6 +225,49 @@ TEST(Scenarios, ExitClearanceKeepsWalkersFromVanishingNextToTheRobot) {
   }
 }
 
+// A larger spawn clearance brings respawned walkers in farther from a robot standing just below
+// the opposing flow's entry line (the walkers who respawn 1-2 m in front of a robot and walk at
+// it, docs/results.md "Can the corridor be crossed"); a clearance <= 0 is a configuration error.
+TEST(Scenarios, SpawnClearanceKeepsNewWalkersAwayFromTheRobot) {
+  const auto closest_appearance = [](double clearance) {
+    ev::ScenarioConfig c;
+    c.flow = ev::FlowKind::kOpposing;
+    c.num_pedestrians = 12;
+    c.spawn_robot_clearance_m = clearance;
+    ev::CrowdWorld w(c, 5);
+    const ev::ExternalAgent robot{Vec2(5.0, 8.5), Vec2::Zero()};
+    std::vector<PedestrianObservation> prev, cur;
+    w.pedestrians(prev);
+    double closest = std::numeric_limits<double>::infinity();
+    int appeared = 0;
+    for (int k = 0; k < 1200; ++k) {
+      w.advance(0.05, robot);
+      w.pedestrians(cur);
+      for (const auto& q : cur) {
+        const bool seen = std::any_of(prev.begin(), prev.end(),
+                                      [&](const PedestrianObservation& p) { return p.id == q.id; });
+        if (seen) continue;
+        ++appeared;
+        closest = std::min(closest, (q.position - robot.position).norm());
+      }
+      prev = cur;
+    }
+    EXPECT_GT(appeared, 5);
+    return closest;
+  };
+  const double near = closest_appearance(1.0), far = closest_appearance(4.0);
+  EXPECT_LT(near, 2.5);
+  EXPECT_GT(far, near + 1.0);
+  ev::ScenarioConfig bad;
+  bad.spawn_robot_clearance_m = 0.0;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "zero spawn clearance accepted";
+  } catch (const coconav::ConfigError& e) {
+    EXPECT_EQ(e.field(), "ScenarioConfig::spawn_robot_clearance_m");
+  }
+}
+
 // The side walls are segments of the robot's map on the area's side edges, closed by end walls
 // side_wall_overhang_m behind the start and past the goal; the crowd does not see them, so that
 // it moves exactly as in the open scene of the same seed.

@@ -100,11 +100,13 @@ struct ScenarioConfig {
   double speed_std_mps = 0.2;
   double speed_min_mps = 0.6;
   double speed_max_mps = 1.8;
-  double lane_margin_m = 1.0;            ///< flow entry points keep this far from the area edges
-  double goal_reached_m = 0.5;           ///< pedestrian goal tolerance, metres
-  double min_goal_distance_m = 4.0;      ///< unstructured goals are at least this far away
-  double spawn_spacing_m = 1.0;          ///< desired centre spacing at (re)spawn, metres
-  double spawn_robot_clearance_m = 1.0;  ///< desired surface clearance to the robot at respawn
+  double lane_margin_m = 1.0;        ///< flow entry points keep this far from the area edges
+  double goal_reached_m = 0.5;       ///< pedestrian goal tolerance, metres
+  double min_goal_distance_m = 4.0;  ///< unstructured goals are at least this far away
+  double spawn_spacing_m = 1.0;      ///< desired centre spacing at (re)spawn, metres
+  /// Desired surface clearance to the robot at (re)spawn, metres, > 0: of 20 candidate entry
+  /// points the one that best keeps this and the spacing is taken (`--spawn-clearance`).
+  double spawn_robot_clearance_m = 1.0;
   /// Flow scenarios: a pedestrian that crosses the exit line closer than this (centre distance,
   /// metres) to the robot keeps walking on, out of the area, and respawns only once it is this
   /// far away, so that nobody vanishes next to the robot (a vanished track within the relevance
@@ -135,6 +137,9 @@ struct ScenarioConfig {
     coconav::detail::require(endpoint_x_min_m <= endpoint_x_max_m,
                              "ScenarioConfig::endpoint_x_min_m",
                              "must not exceed endpoint_x_max_m");
+    coconav::detail::require(
+        std::isfinite(spawn_robot_clearance_m) && spawn_robot_clearance_m > 0.0,
+        "ScenarioConfig::spawn_robot_clearance_m", "must be finite and > 0");
     coconav::detail::require(std::isfinite(exit_clearance_m) && exit_clearance_m >= 0.0,
                              "ScenarioConfig::exit_clearance_m", "must be finite and >= 0");
     coconav::detail::require(std::isfinite(side_wall_overhang_m) && side_wall_overhang_m >= 0.0,
