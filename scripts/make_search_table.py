@@ -2,16 +2,17 @@
 # SPDX-License-Identifier: MIT
 """Markdown table of scripts/search_reference.sh results: one row per method and crowd mode.
 
-Usage: scripts/make_search_table.py results/search/seed11000 corridor
+Usage: scripts/make_search_table.py results/search/seed11000 corridor [_tracked]
 """
 import json
 import sys
 
 
 def main():
-    if len(sys.argv) != 3:
+    if len(sys.argv) not in (3, 4):
         sys.exit(__doc__)
     base, scene = sys.argv[1], sys.argv[2]
+    suffix = sys.argv[3] if len(sys.argv) == 4 else ""
     flows = ["opposing", "intersecting", "unstructured"]
     print("| method | crowd | SR opp/int/uns | CR opp/int/uns | CR_active opp/int/uns "
           "| NT (s) opp/int/uns | PL (m) | ms/cycle |")
@@ -19,7 +20,7 @@ def main():
     rows = {}
     order = []
     for crowd in ["blind", "aware"]:
-        with open(f"{base}/{scene}_{crowd}.json", encoding="utf-8") as f:
+        with open(f"{base}/{scene}_{crowd}{suffix}.json", encoding="utf-8") as f:
             runs = json.load(f)["runs"]
         for r in runs:
             key = (r["method"], crowd)

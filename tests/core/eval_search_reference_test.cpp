@@ -126,6 +126,31 @@ TEST(SearchReference, StepsAsideOfAHeadOnWalkerBetweenWalls) {
   EXPECT_LT(s.min_pedestrian_clearance, 0.0);
 }
 
+// The tracked kinds read no future: they forecast from the observed tracks. A walker coming
+// head-on at constant velocity is forecast exactly by the constant-velocity predictor, so the
+// search steps aside of it as with the oracle, and asks for no future.
+TEST(SearchReference, PlansOnThePredictorsForecastFromObservedTracks) {
+  for (const eval::SearchForecast kind :
+       {eval::SearchForecast::kConstantVelocityTracks, eval::SearchForecast::kSocialForceTracks,
+        eval::SearchForecast::kHelbingMolnarTracks}) {
+    SCOPED_TRACE(static_cast<int>(kind));
+    eval::SearchReferenceConfig c;
+    c.forecast = kind;
+    eval::SearchReferencePlanner search(c, "tracked");
+    EXPECT_FALSE(search.wants_future());
+    const std::vector<Walker> walkers = {{Vec2(0.0, 7.0), Vec2(0.0, -1.2)}};
+    StaticObstacles walls;
+    walls.segments.push_back({Vec2(-1.5, -2.0), Vec2(-1.5, 12.0)});
+    walls.segments.push_back({Vec2(1.5, -2.0), Vec2(1.5, 12.0)});
+    const LoopResult r = run_loop(search, walkers, walls, Vec2(0.0, 10.0), 80);
+    EXPECT_GT(r.min_pedestrian_clearance, 0.0);
+    EXPECT_GT(r.min_obstacle_clearance, 0.0);
+    EXPECT_LT(r.final_goal_distance, 0.5);
+  }
+  eval::SearchReferenceConfig oracle;
+  EXPECT_TRUE(eval::SearchReferencePlanner(oracle).wants_future());
+}
+
 // Without pedestrians the search drives to the goal; without PlanningInput::future it plans as
 // if nobody were there and never reports N_k.
 TEST(SearchReference, DrivesToTheGoalWhenNobodyIsThere) {
@@ -188,8 +213,22 @@ TEST(SearchReference, RejectsInvalidConfigurationNamingTheField) {
   c.yaw_rates_radps.assign(17, 0.0);
   EXPECT_EQ(field_of(c), "SearchReferenceConfig::yaw_rates_radps");
   c = {};
-  c.horizon_steps = 2;
-  EXPECT_THROW(eval::SearchReferencePlanner{c}, ConfigError);
+  c.forecast_horizon = 1;
+  EXPECT_EQ(field_of(c), "SearchReferenceConfig::forecast_horizon");
+  c = {};
+  c.history_length = 1;
+  EXPECT_EQ(field_of(c), "SearchReferenceConfig::history_length");
+  c = {};
+  c.dt_s = 0.0;
+  EXPECT_EQ(field_of(c), "SearchReferenceConfig::dt_s");
+  c = {};
+  c.history_length = 1;  // the planner reports its own field, not the track history's
+  try {
+    eval::SearchReferencePlanner p{c};
+    ADD_FAILURE() << "invalid configuration accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "SearchReferenceConfig::history_length");
+  }
 }
 
 }  // namespace

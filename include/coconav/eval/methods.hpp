@@ -8,8 +8,8 @@
 /// used by the tables: coconav (the library's composition), coconav-paper (Algorithm 1),
 /// coconav-oracle (coconav with true future positions), mppi, acp-mpc, st-planner, soft-only,
 /// quasi-hard, pcontrol-mpc, aci-mpc (ablations of coconav-paper). "straight" (GoalSeekingPlanner)
-/// is a sanity reference only; "search-oracle", "search-oracle-h12" and "search-cv"
-/// (SearchReferencePlanner) are feasibility references that read the simulator's true futures.
+/// is a sanity reference only; "search-oracle", "search-oracle-h12", "search-cv", "search-cvp",
+/// "search-sf" and "search-hm" (SearchReferencePlanner) are feasibility references.
 
 #include <functional>
 #include <memory>
@@ -79,22 +79,28 @@ inline const std::vector<MethodEntry>& method_registry() {
                  },
                  true, false});
     // Feasibility references (search_reference.hpp): 4 s against the true futures, the same
-    // with the 2.4 s forecast horizon, and 4 s against constant-velocity extrapolations of the
-    // true current velocities.
-    const auto search_entry = [](const char* name, int steps, bool constant_velocity) {
+    // with the 2.4 s forecast horizon, 4 s against constant-velocity extrapolations of the true
+    // current velocities, and 4 s against the library's predictors on the observed tracks.
+    const auto search_entry = [](const char* name, int steps, SearchForecast forecast) {
       return MethodEntry{
           name,
-          [name, steps, constant_velocity](const MethodOptions&) -> std::unique_ptr<Planner> {
+          [name, steps, forecast](const MethodOptions& o) -> std::unique_ptr<Planner> {
             SearchReferenceConfig c;
             c.horizon_steps = steps;
-            c.constant_velocity = constant_velocity;
+            c.forecast = forecast;
+            c.forecast_horizon = o.horizon;
+            c.history_length = o.history_length;
+            c.dt_s = o.dt_s;
             return std::make_unique<SearchReferencePlanner>(c, name);
           },
           true, false};
     };
-    r.push_back(search_entry("search-oracle", 20, false));
-    r.push_back(search_entry("search-oracle-h12", 12, false));
-    r.push_back(search_entry("search-cv", 20, true));
+    r.push_back(search_entry("search-oracle", 20, SearchForecast::kOracle));
+    r.push_back(search_entry("search-oracle-h12", 12, SearchForecast::kOracle));
+    r.push_back(search_entry("search-cv", 20, SearchForecast::kTrueVelocity));
+    r.push_back(search_entry("search-cvp", 20, SearchForecast::kConstantVelocityTracks));
+    r.push_back(search_entry("search-sf", 20, SearchForecast::kSocialForceTracks));
+    r.push_back(search_entry("search-hm", 20, SearchForecast::kHelbingMolnarTracks));
     // Baselines (paper Table I order), then CoCoNav and its ablations.
     r.push_back({"st-planner",
                  [](const MethodOptions& o) -> std::unique_ptr<Planner> {

@@ -2,8 +2,9 @@
 #pragma once
 
 /// @file
-/// `SearchReferencePlanner` ("search-oracle", "search-oracle-h12", "search-cv"): an exhaustive
-/// search over three-segment command sequences against the simulator's true pedestrian futures.
+/// `SearchReferencePlanner` ("search-oracle", "search-oracle-h12", "search-cv", "search-cvp",
+/// "search-sf", "search-hm"): an exhaustive search over three-segment command sequences against
+/// the simulator's true pedestrian futures or a predictor's forecasts.
 /// A feasibility reference, not a method: it reads PlanningInput::future (the oracle), has no
 /// calibration, no certificate and no ledger, and costs about 5 ms per cycle. It answers "can
 /// this robot get through this crowd at all?", so that a failure of the composition can be put
@@ -15,8 +16,13 @@
 /// simulator, and measures the smallest surface clearance to every pedestrian (radius sum
 /// subtracted) and to every static obstacle. Pedestrian positions are the oracle's for
 /// tau = 1..H and are extrapolated at the velocity of the last two oracle steps beyond H (or,
-/// with `constant_velocity`, the oracle's first step extrapolated at constant velocity over the
-/// whole horizon: a constant-velocity predictor that knows each walker's true current velocity).
+/// with SearchForecast::kTrueVelocity, the oracle's first step extrapolated at constant velocity
+/// over the whole horizon: a constant-velocity predictor that knows each walker's true current
+/// velocity). With the tracked kinds the positions are a library predictor's forecast from the
+/// observed tracks (the history the composition's predictor sees), extrapolated the same way
+/// beyond H: the constant-velocity predictor of `coconav`, the social-force predictor of
+/// `coconav-sf` (robot state included) or the model-matched Helbing-Molnar predictor of
+/// `coconav-hm`.
 /// A sequence is feasible when its pedestrian clearance stays >= `margin_m` + `margin_rate_mps`
 /// t and its obstacle clearance >= `obstacle_margin_m` at every step. The first command of the
 /// feasible sequence that comes closest to the goal (distance + `time_weight_mps` x t, minimised
@@ -26,13 +32,27 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "coconav/core/error.hpp"
+#include "coconav/core/track_history.hpp"
 #include "coconav/eval/planner_interface.hpp"
+#include "coconav/predict/constant_velocity.hpp"
+#include "coconav/predict/helbing_molnar.hpp"
+#include "coconav/predict/social_force.hpp"
 
 namespace coconav::eval {
+
+/// Where SearchReferencePlanner takes the pedestrians' future positions from.
+enum class SearchForecast {
+  kOracle,                  ///< PlanningInput::future (the simulator stepped ahead)
+  kTrueVelocity,            ///< constant velocity from the oracle's first step
+  kConstantVelocityTracks,  ///< ConstantVelocityPredictor on the observed tracks (`coconav`)
+  kSocialForceTracks,       ///< SocialForcePredictor on the observed tracks (`coconav-sf`)
+  kHelbingMolnarTracks,     ///< HelbingMolnarPredictor on the observed tracks (`coconav-hm`)
+};
 
 struct SearchReferenceConfig {
   int horizon_steps = 20;           ///< search horizon, steps of dt (4 s at 0.2 s)
@@ -40,7 +60,10 @@ struct SearchReferenceConfig {
   double margin_rate_mps = 0.0;     ///< margin growth with look-ahead time, m/s
   double obstacle_margin_m = 0.05;  ///< required surface clearance to static obstacles, metres
   double time_weight_mps = 0.05;    ///< m/s: cost = min_t (||p_t - goal|| + time_weight t)
-  bool constant_velocity = false;   ///< extrapolate the oracle's first step instead
+  SearchForecast forecast = SearchForecast::kOracle;  ///< source of the future positions
+  int forecast_horizon = 12;                          ///< H of the tracked predictors, steps
+  int history_length = 8;  ///< predictor history of the tracked kinds, steps
+  double dt_s = 0.2;       ///< planning step the tracked predictors assume, s
   std::vector<double> speeds_mps{0.0, 0.5, 1.0};
   std::vector<double> yaw_rates_radps{-1.0, -0.5, 0.0, 0.5, 1.0};
 
@@ -54,6 +77,12 @@ struct SearchReferenceConfig {
             "SearchReferenceConfig::margin_rate_mps", "must be finite and >= 0");
     require(std::isfinite(obstacle_margin_m), "SearchReferenceConfig::obstacle_margin_m",
             "must be finite");
+    require(forecast_horizon >= 2 && forecast_horizon <= 64,
+            "SearchReferenceConfig::forecast_horizon", "must be in [2, 64]");
+    require(history_length >= 2 && history_length <= 64, "SearchReferenceConfig::history_length",
+            "must be in [2, 64]");
+    require(std::isfinite(dt_s) && dt_s > 0.0, "SearchReferenceConfig::dt_s",
+            "must be finite and > 0");
     require(std::isfinite(time_weight_mps) && time_weight_mps >= 0.0,
             "SearchReferenceConfig::time_weight_mps", "must be finite and >= 0");
     require(!speeds_mps.empty() && speeds_mps.size() <= 16, "SearchReferenceConfig::speeds_mps",
@@ -71,13 +100,42 @@ class SearchReferencePlanner final : public Planner {
  public:
   explicit SearchReferencePlanner(const SearchReferenceConfig& config = SearchReferenceConfig{},
                                   std::string name = "search-oracle")
-      : config_(config), name_(std::move(name)) {
-    config_.validate();
-  }
+      : config_(validated(config)),
+        name_(std::move(name)),
+        history_(TrackHistoryConfig{config.history_length, kMaxTracks}),
+        forecast_(config.forecast_horizon, kMaxTracks),
+        cv_(ConstantVelocityConfig{}) {}
 
   std::string name() const override { return name_; }
-  bool wants_future() const override { return true; }
-  void reset(const EpisodeContext& context) override { context_ = context; }
+  bool wants_future() const override {
+    return config_.forecast == SearchForecast::kOracle ||
+           config_.forecast == SearchForecast::kTrueVelocity;
+  }
+  void reset(const EpisodeContext& context) override {
+    context_ = context;
+    history_ = TrackHistory(TrackHistoryConfig{config_.history_length, kMaxTracks});
+    ConstantVelocityConfig cv;
+    cv.history_length = config_.history_length;
+    cv.horizon = config_.forecast_horizon;
+    cv_ = ConstantVelocityPredictor(cv);
+    if (config_.forecast == SearchForecast::kSocialForceTracks) {
+      coconav::SocialForceConfig c;
+      c.history_length = config_.history_length;
+      c.horizon = config_.forecast_horizon;
+      c.dt_s = config_.dt_s;
+      c.max_pedestrians = kMaxTracks;
+      sf_ = std::make_unique<coconav::SocialForcePredictor>(c);
+    }
+    if (config_.forecast == SearchForecast::kHelbingMolnarTracks) {
+      coconav::HelbingMolnarConfig c;  // the crowd model's parameters, as coconav-hm
+      c.horizon = config_.forecast_horizon;
+      c.dt_s = config_.dt_s;
+      c.max_pedestrians = kMaxTracks;
+      c.robot_v0_m2ps2 = context.crowd_reacts_to_robot ? c.ped_v0_m2ps2 : 0.0;
+      hm_ = std::make_unique<coconav::HelbingMolnarPredictor>(c);
+      hm_->set_obstacles(context.crowd_obstacles);
+    }
+  }
 
   PlanningOutput plan(const PlanningInput& in) override {
     PlanningOutput out;
@@ -152,10 +210,59 @@ class SearchReferencePlanner final : public Planner {
   }
 
  private:
+  /// Pedestrian positions at steps 0..h (index t) from a predictor on the observed tracks;
+  /// the current positions, standing, when the predictor refuses.
+  void load_tracked(const PlanningInput& in, int h) {
+    num_peds_ = 0;
+    peds_.clear();
+    if (in.pedestrians == nullptr) return;
+    history_.update(in.step, *in.pedestrians);
+    forecast_.clear();
+    const Vec2 robot(in.robot.x, in.robot.y);
+    const Vec2 robot_velocity(in.robot.v * std::cos(in.robot.theta),
+                              in.robot.v * std::sin(in.robot.theta));
+    bool ok = false;
+    switch (config_.forecast) {
+      case SearchForecast::kSocialForceTracks:
+        sf_->set_robot_state(robot, robot_velocity);
+        sf_->set_obstacles(in.obstacles);
+        ok = (*sf_)(history_, forecast_);
+        break;
+      case SearchForecast::kHelbingMolnarTracks:
+        hm_->set_robot_state(robot, robot_velocity);
+        ok = (*hm_)(history_, forecast_);
+        break;
+      default:
+        ok = cv_(history_, forecast_);
+        break;
+    }
+    const int n = ok ? forecast_.size() : static_cast<int>(in.pedestrians->size());
+    num_peds_ = n;
+    peds_.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(h + 1), Vec2::Zero());
+    const int fh = forecast_.horizon();
+    for (int j = 0; j < n; ++j) {
+      if (!ok) {
+        for (int t = 0; t <= h; ++t)
+          ped(j, t) = (*in.pedestrians)[static_cast<std::size_t>(j)].position;
+        continue;
+      }
+      const Vec2 last = forecast_.at(j, fh);
+      const Vec2 step = fh >= 2 ? Vec2(last - forecast_.at(j, fh - 1)) : Vec2(Vec2::Zero());
+      ped(j, 0) = forecast_.at(j, 1) -
+                  (fh >= 2 ? Vec2(forecast_.at(j, 2) - forecast_.at(j, 1)) : Vec2(Vec2::Zero()));
+      for (int t = 1; t <= h; ++t)
+        ped(j, t) = t <= fh ? forecast_.at(j, t) : Vec2(last + static_cast<double>(t - fh) * step);
+    }
+  }
+
   /// Pedestrian positions at steps 1..h (index t), from PlanningInput::future.
   void load_pedestrians(const PlanningInput& in, int h) {
     num_peds_ = 0;
     peds_.clear();
+    if (!wants_future()) {
+      load_tracked(in, h);
+      return;
+    }
     if (in.future == nullptr || in.pedestrians == nullptr) return;
     const std::vector<PredictedTrack>& fut = *in.future;
     num_peds_ = static_cast<int>(fut.size());
@@ -176,7 +283,7 @@ class SearchReferencePlanner final : public Planner {
                  : Vec2(f[0] - now);
       ped(j, 0) = now;
       for (int t = 1; t <= h; ++t) {
-        if (config_.constant_velocity) {
+        if (config_.forecast == SearchForecast::kTrueVelocity) {
           ped(j, t) = now + static_cast<double>(t) * (f[0] - now);
         } else if (t <= n) {
           ped(j, t) = f[static_cast<std::size_t>(t - 1)];
@@ -205,9 +312,21 @@ class SearchReferencePlanner final : public Planner {
                  static_cast<std::size_t>(t)];
   }
 
+  static constexpr int kMaxTracks = 64;
+
+  static const SearchReferenceConfig& validated(const SearchReferenceConfig& c) {
+    c.validate();
+    return c;
+  }
+
   SearchReferenceConfig config_;
   std::string name_;
   EpisodeContext context_;
+  TrackHistory history_;
+  Forecast forecast_;
+  ConstantVelocityPredictor cv_;
+  std::unique_ptr<coconav::SocialForcePredictor> sf_;
+  std::unique_ptr<coconav::HelbingMolnarPredictor> hm_;
   std::vector<Vec2> peds_;
   int num_peds_ = 0;
 };
