@@ -44,26 +44,23 @@ case "$mode" in
     expect_usage_error "rejected delay exponent" --set delay_learning_rate_exponent=-1
     expect_usage_error "second --set bad" --set certifier.d_safe_m=0.2 --set mpc.weight.pedestrian=1
     # Other bad options print the usage after their one-line message: exit 2, message first.
-    for v in -1 far; do
-      rc=0
-      "$app" --quiet --trials 1 --peds 4 --scenario opposing --method coconav \
-        --exit-clearance "$v" > "$tmp/out" 2> "$tmp/err" || rc=$?
-      if [ "$rc" = 2 ] && head -n 1 "$tmp/err" | grep -q -- "--exit-clearance" && [ ! -s "$tmp/out" ]; then
-        echo "ok   --exit-clearance $v: $(head -n 1 "$tmp/err")"
-      else
-        echo "FAIL --exit-clearance $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
-      fi
-    done
-    for v in 0 -2 near; do
-      rc=0
-      "$app" --quiet --trials 1 --peds 4 --scenario opposing --method coconav \
-        --spawn-clearance "$v" > "$tmp/out" 2> "$tmp/err" || rc=$?
-      if [ "$rc" = 2 ] && head -n 1 "$tmp/err" | grep -q -- "--spawn-clearance" && [ ! -s "$tmp/out" ]; then
-        echo "ok   --spawn-clearance $v: $(head -n 1 "$tmp/err")"
-      else
-        echo "FAIL --spawn-clearance $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
-      fi
-    done
+    # expect_option_error OPTION VALUE...: each bad VALUE exits 2, names OPTION first, no stdout.
+    expect_option_error() {
+      local opt="$1" v rc
+      shift
+      for v in "$@"; do
+        rc=0
+        "$app" --quiet --trials 1 --peds 4 --scenario opposing --method coconav \
+          "$opt" "$v" > "$tmp/out" 2> "$tmp/err" || rc=$?
+        if [ "$rc" = 2 ] && head -n 1 "$tmp/err" | grep -q -- "$opt" && [ ! -s "$tmp/out" ]; then
+          echo "ok   $opt $v: $(head -n 1 "$tmp/err")"
+        else
+          echo "FAIL $opt $v: exit $rc (want 2)"; head -n 1 "$tmp/err"; fail=1
+        fi
+      done
+    }
+    expect_option_error --exit-clearance -1 far
+    expect_option_error --spawn-clearance 0 -2 near
     # The whole text first: grep -q on a pipe may exit before the app has written it all, and
     # the app's SIGPIPE then fails the pipeline (pipefail).
     "$app" --help > "$tmp/help"

@@ -50,12 +50,6 @@ struct LoopResult {
   int no_certified_steps = 0;
 };
 
-double segment_distance(const Vec2& p, const SegmentObstacle& s) {
-  const Vec2 ab = s.b - s.a;
-  const double u = std::clamp((p - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-  return (p - (s.a + u * ab)).norm();
-}
-
 /// Runs `planner` for `steps` cycles against `walkers`, feeding it their true futures over kH
 /// steps, and measures clearances (robot radius 0.35 m, pedestrian radius 0.25 m).
 LoopResult run_loop(eval::Planner& planner, const std::vector<Walker>& walkers,
@@ -98,7 +92,7 @@ LoopResult run_loop(eval::Planner& planner, const std::vector<Walker>& walkers,
           std::min(r.min_pedestrian_clearance, (p - w.at(t + kDt)).norm() - 0.6);
     for (const SegmentObstacle& seg : obstacles.segments)
       r.min_obstacle_clearance =
-          std::min(r.min_obstacle_clearance, segment_distance(p, seg) - 0.35);
+          std::min(r.min_obstacle_clearance, distance_to_segment(p, seg.a, seg.b) - 0.35);
   }
   r.final_goal_distance = (Vec2(s.x, s.y) - goal).norm();
   return r;

@@ -298,12 +298,8 @@ class SearchReferencePlanner final : public Planner {
     double d = std::numeric_limits<double>::infinity();
     for (const DiscObstacle& o : obs.discs)
       d = std::min(d, (p - o.center).norm() - context_.robot_radius_m - o.radius_m);
-    for (const SegmentObstacle& s : obs.segments) {
-      const Vec2 ab = s.b - s.a;
-      const double len2 = ab.squaredNorm();
-      const double u = len2 > 0.0 ? std::clamp((p - s.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-      d = std::min(d, (p - (s.a + u * ab)).norm() - context_.robot_radius_m);
-    }
+    for (const SegmentObstacle& s : obs.segments)
+      d = std::min(d, distance_to_segment(p, s.a, s.b) - context_.robot_radius_m);
     return d;
   }
 
