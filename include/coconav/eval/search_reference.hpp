@@ -12,22 +12,22 @@
 ///
 /// Each cycle it rolls out every sequence of three held commands (v, omega) from a grid (by
 /// default v in {0, 0.5, 1} m/s x omega in {-1, -0.5, 0, 0.5, 1} rad/s, 15^3 = 3375 sequences)
-/// over `horizon_steps` steps of dt, through the same acceleration-limited unicycle as the
-/// simulator, and measures the smallest surface clearance to every pedestrian (radius sum
-/// subtracted) and to every static obstacle. Pedestrian positions are the oracle's for
-/// tau = 1..H and are extrapolated at the velocity of the last two oracle steps beyond H (or,
-/// with SearchForecast::kTrueVelocity, the oracle's first step extrapolated at constant velocity
-/// over the whole horizon: a constant-velocity predictor that knows each walker's true current
-/// velocity). With the tracked kinds the positions are a library predictor's forecast from the
-/// observed tracks (the history the composition's predictor sees), extrapolated the same way
-/// beyond H: the constant-velocity predictor of `coconav`, the social-force predictor of
-/// `coconav-sf` (robot state included) or the model-matched Helbing-Molnar predictor of
-/// `coconav-hm`.
-/// A sequence is feasible when its pedestrian clearance stays >= `margin_m` + `margin_rate_mps`
-/// t and its obstacle clearance >= `obstacle_margin_m` at every step. The first command of the
-/// feasible sequence that comes closest to the goal (distance + `time_weight_mps` x t, minimised
-/// over the roll-out) is executed; when none is feasible, the one with the largest pedestrian
-/// clearance, and the step is reported as N_k = 1 (mode kContingency).
+/// over `horizon_steps` steps of dt, through an acceleration-limited unicycle with the
+/// simulator's limits (explicit Euler in the heading; the simulator's Unicycle turns at mid-step),
+/// and measures the smallest surface clearance to every pedestrian (radius sum subtracted) and to
+/// every static obstacle. Pedestrian positions are the oracle's for tau = 1..H and are extrapolated
+/// at the velocity of the last two oracle steps beyond H (or, with SearchForecast::kTrueVelocity,
+/// the oracle's first step extrapolated at constant velocity over the whole horizon: a
+/// constant-velocity predictor that knows each walker's true current velocity). With the tracked
+/// kinds the positions are a library predictor's forecast from the observed tracks (the history the
+/// composition's predictor sees), extrapolated the same way beyond H: the constant-velocity
+/// predictor of `coconav`, the social-force predictor of `coconav-sf` (robot state included) or the
+/// model-matched Helbing-Molnar predictor of `coconav-hm`. A sequence is feasible when its
+/// pedestrian clearance stays >= `margin_m` + `margin_rate_mps` t and its obstacle clearance >=
+/// `obstacle_margin_m` at every step. The first command of the feasible sequence that comes closest
+/// to the goal (distance + `time_weight_mps` x t, minimised over the roll-out) is executed; when
+/// none is feasible, the one with the largest pedestrian clearance, and the step is reported as N_k
+/// = 1 (mode kContingency).
 
 #include <algorithm>
 #include <cmath>
@@ -104,7 +104,16 @@ class SearchReferencePlanner final : public Planner {
         name_(std::move(name)),
         history_(TrackHistoryConfig{config.history_length, kMaxTracks}),
         forecast_(config.forecast_horizon, kMaxTracks),
-        cv_(ConstantVelocityConfig{}) {}
+        cv_(ConstantVelocityConfig{config.history_length, config.forecast_horizon}) {
+    if (config_.forecast == SearchForecast::kSocialForceTracks) {
+      coconav::SocialForceConfig c;
+      c.history_length = config_.history_length;
+      c.horizon = config_.forecast_horizon;
+      c.dt_s = config_.dt_s;
+      c.max_pedestrians = kMaxTracks;
+      sf_ = std::make_unique<coconav::SocialForcePredictor>(c);
+    }
+  }
 
   std::string name() const override { return name_; }
   bool wants_future() const override {
@@ -114,18 +123,7 @@ class SearchReferencePlanner final : public Planner {
   void reset(const EpisodeContext& context) override {
     context_ = context;
     history_ = TrackHistory(TrackHistoryConfig{config_.history_length, kMaxTracks});
-    ConstantVelocityConfig cv;
-    cv.history_length = config_.history_length;
-    cv.horizon = config_.forecast_horizon;
-    cv_ = ConstantVelocityPredictor(cv);
-    if (config_.forecast == SearchForecast::kSocialForceTracks) {
-      coconav::SocialForceConfig c;
-      c.history_length = config_.history_length;
-      c.horizon = config_.forecast_horizon;
-      c.dt_s = config_.dt_s;
-      c.max_pedestrians = kMaxTracks;
-      sf_ = std::make_unique<coconav::SocialForcePredictor>(c);
-    }
+    // The Helbing-Molnar predictor depends on the episode (robot-aware crowd, its obstacles).
     if (config_.forecast == SearchForecast::kHelbingMolnarTracks) {
       coconav::HelbingMolnarConfig c;  // the crowd model's parameters, as coconav-hm
       c.horizon = config_.forecast_horizon;
@@ -210,7 +208,7 @@ class SearchReferencePlanner final : public Planner {
   }
 
  private:
-  /// Pedestrian positions at steps 0..h (index t) from a predictor on the observed tracks;
+  /// Pedestrian positions at steps 1..h (index t) from a predictor on the observed tracks;
   /// the current positions, standing, when the predictor refuses.
   void load_tracked(const PlanningInput& in, int h) {
     num_peds_ = 0;
@@ -248,8 +246,6 @@ class SearchReferencePlanner final : public Planner {
       }
       const Vec2 last = forecast_.at(j, fh);
       const Vec2 step = fh >= 2 ? Vec2(last - forecast_.at(j, fh - 1)) : Vec2(Vec2::Zero());
-      ped(j, 0) = forecast_.at(j, 1) -
-                  (fh >= 2 ? Vec2(forecast_.at(j, 2) - forecast_.at(j, 1)) : Vec2(Vec2::Zero()));
       for (int t = 1; t <= h; ++t)
         ped(j, t) = t <= fh ? forecast_.at(j, t) : Vec2(last + static_cast<double>(t - fh) * step);
     }
