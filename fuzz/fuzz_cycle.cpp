@@ -35,6 +35,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pc.max_pedestrians = in.ConsumeIntegralInRange<int>(0, 12);
   pc.history_length = in.ConsumeIntegralInRange<int>(0, 8);
   pc.relevance_radius_m = in.ConsumeBool() ? 5.0 : mostly_in(in, 0.0, 20.0);
+  // exception_radius_m keeps its default (2.5 m), so that the stored inputs decode as before;
+  // with the fuzzed relevance radius it is the narrower one or capped.
   pc.initial_radius_rate_mps = in.ConsumeBool() ? 0.3 : mostly_in(in, 0.0, 1.0);
   pc.calibrator.method =
       static_cast<coconav::CalibratorMethod>(in.ConsumeIntegralInRange<int>(0, 2));
@@ -45,9 +47,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // whose body radius leaves less than one step's reach inside the relevance radius can violate
   // the clearance without being in J_k. Walkers step at most 0.2 * sqrt(2) < 0.3 m per cycle.
   // The condition is evaluated every cycle with the walkers' current radii; where it fails the
-  // pathwise inequality is not checked.
+  // pathwise inequality is not checked. The exception radius (B) is judged on the one-step
+  // forecast, which constant velocity places up to one more step (0.3 m) from the last
+  // observation.
   const double reach_without_body =
       pc.certifier.d_safe_m + pc.certifier.robot_radius_m + 0.3 + uc.v_max_mps * uc.dt_s;
+  const double exception_reach_without_body = reach_without_body + 0.3;
   // Bounded work per cycle, and no wall clock: the run is reproducible from the bytes.
   pc.mpc.max_iterations = in.ConsumeIntegralInRange<int>(0, 4);
   pc.mpc.time_budget_s = std::numeric_limits<double>::infinity();
@@ -206,7 +211,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     double largest_body_m = 0.0;
     for (const Walker& w : walkers) largest_body_m = std::max(largest_body_m, w.radius_m);
     const bool radius_condition =
-        pc.relevance_radius_m >= reach_without_body + largest_body_m;  // false if any is NaN
+        pc.relevance_radius_m >= reach_without_body + largest_body_m &&
+        std::min(pc.exception_radius_m, pc.relevance_radius_m) >=
+            exception_reach_without_body + largest_body_m;  // false if any is NaN
     const bool assumptions =
         radius_condition && previous_radius_condition && !assumption_broken && !previous_broken;
     if (r.k > 0 && model_followed && assumptions) {
@@ -214,9 +221,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           (r.miss_one_step ? 1 : 0) + (r.perception_exception ? 1 : 0) + (previous_n ? 1 : 0);
       if ((r.violation ? 1 : 0) > rhs) {
         std::fprintf(stderr,
-                     "pathwise: k=%lld V=1 e=0 B=0 N_prev=0 relevance=%g d_safe=%g peds=%d "
-                     "faults=%d mode_prev=%s\n",
-                     static_cast<long long>(r.k), pc.relevance_radius_m, pc.certifier.d_safe_m,
+                     "pathwise: k=%lld V=1 e=0 B=0 N_prev=0 relevance=%g exception=%g d_safe=%g "
+                     "peds=%d faults=%d mode_prev=%s\n",
+                     static_cast<long long>(r.k), pc.relevance_radius_m, pc.exception_radius_m,
+                     pc.certifier.d_safe_m,
                      cycle_input.pedestrians ? static_cast<int>(peds.size()) : -1,
                      r.faults.any() ? 1 : 0, coconav::to_string(previous_mode));
         for (const auto& o : peds) {

@@ -10,6 +10,7 @@
 /// predictor and nominal planner are template parameters so that users can substitute theirs.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -148,12 +149,21 @@ struct PlannerConfig {
   int max_pedestrians = 64;  ///< capacity of tracks, forecasts, archive and MPC penalties
   int history_length = 8;    ///< L, steps of pedestrian history kept for the predictor
   /// Pedestrians within this distance of the robot are safety-relevant: they form J_k (the
-  /// forecast that is scored, planned around and certified), and a relevant track that
-  /// vanishes, or a relevant pedestrian that appears without a track, is a perception
-  /// exception B. Must exceed d_safe + R_r + R_j + (pedestrian + robot speed) * dt so that no
-  /// irrelevant pedestrian can violate the clearance within one step (docs/design.md); larger
-  /// values let the planner react earlier but make the joint score, hence the radii, larger.
+  /// forecast that is scored, planned around and certified). Must exceed d_safe + R_r + R_j +
+  /// (pedestrian + robot speed) * dt so that no pedestrian left out of J_k can violate the
+  /// clearance within one step (docs/guarantees.md, "Relevance"); larger values let the
+  /// planner react earlier but make the joint score, hence the radii, larger.
   double relevance_radius_m = 5.0;
+  /// Radius of the perception exception B, m: a track of J_{k-1} that vanishes at k while its
+  /// one-step forecast lay within this distance of the robot, or a pedestrian observed within
+  /// it at k without a continuing track, is B_k = 1. The radius actually used is
+  /// min(exception_radius_m, relevance_radius_m) (+inf: the relevance radius, as the paper
+  /// preset). Theorem 1's pathwise step needs it to exceed d_safe + R_r + R_j +
+  /// (v_ped + v_robot) dt + |one-step forecast displacement|: 2.5 m covers pedestrians up to
+  /// 3.5 m/s with constant-velocity forecasts and a 1 m/s robot at dt = 0.2 s, and up to
+  /// 1.75 m/s at dt = 0.4 s (docs/guarantees.md, "Relevance"). It only decides what the ledger
+  /// charges to B: the planner's actions do not depend on it.
+  double exception_radius_m = 2.5;
   /// Prior radius growth, m/s: before the first score of horizon tau matures, CPI and the
   /// quantile tracker issue q^tau = initial_radius_rate_mps * tau * dt instead of
   /// CpiConfig::initial_threshold, so that the start-up transient neither trusts forecasts as
@@ -247,6 +257,10 @@ struct PlannerConfig {
                     "must be >= 1 (+inf: no cap)");
     detail::require(relevance_radius_m > 0.0 && !std::isnan(relevance_radius_m),
                     "PlannerConfig::relevance_radius_m", "must be positive");
+    detail::require(exception_radius_m > 0.0 && !std::isnan(exception_radius_m),
+                    "PlannerConfig::exception_radius_m",
+                    "must be positive (+inf: the relevance "
+                    "radius)");
     detail::require(score == JointScore::kStacked || score == JointScore::kMax,
                     "PlannerConfig::score", "unknown joint score");
     detail::require(feedback == CalibrationFeedback::kRawThreshold ||
@@ -304,7 +318,8 @@ inline std::vector<CalibratorConfig> planner_calibrator_configs(const PlannerCon
 /// The paper's Algorithm 1 (`coconav-paper`): stacked joint score, feedback against q^raw, CPI
 /// with the fixed integrator gain, the MPC's own objective, pedestrians certified at every tau,
 /// the paper's library, Z_br when nothing is certified, one solve per cycle, no per-pedestrian
-/// scales. Everything else as PlannerConfig's defaults.
+/// scales, B charged within the whole relevance radius. Everything else as PlannerConfig's
+/// defaults.
 inline PlannerConfig paper_planner_config() {
   PlannerConfig c;
   c.score = JointScore::kStacked;
@@ -317,6 +332,8 @@ inline PlannerConfig paper_planner_config() {
   c.nominal_restarts = 0;
   c.acceleration_scale_s2pm = 0.0;     // every pedestrian scale 1
   c.guidance = RouteGuidanceConfig{};  // the MPC tracks the goal itself
+  // B is charged within the relevance radius itself, as the paper's figures were measured.
+  c.exception_radius_m = std::numeric_limits<double>::infinity();
   return c;
 }
 
@@ -700,7 +717,7 @@ class CoCoNavPlanner {
     a.horizon = c.horizon;
     a.max_tracks = c.max_pedestrians;
     a.score = c.score;
-    a.relevance_radius_m = c.relevance_radius_m;
+    a.relevance_radius_m = std::min(c.exception_radius_m, c.relevance_radius_m);
     return a;
   }
   static SoftMpcConfig make_mpc_config(const PlannerConfig& c) {

@@ -77,6 +77,10 @@ TEST(PlannerConfig, RejectsBadTopLevelFields) {
     expect_planner_rejects([bad](PlannerConfig& c) { c.relevance_radius_m = bad; },
                            "PlannerConfig::relevance_radius_m");
   }
+  for (const double bad : {0.0, -2.0, kNan}) {
+    expect_planner_rejects([bad](PlannerConfig& c) { c.exception_radius_m = bad; },
+                           "PlannerConfig::exception_radius_m");
+  }
   expect_planner_rejects([](PlannerConfig& c) { c.score = static_cast<JointScore>(7); },
                          "PlannerConfig::score");
 }
@@ -85,6 +89,7 @@ TEST(PlannerConfig, AcceptsDocumentedInfinities) {
   PlannerConfig c;
   c.deadline_s = kInf;          // no deadline
   c.relevance_radius_m = kInf;  // every pedestrian is relevant
+  c.exception_radius_m = kInf;  // B within the relevance radius
   c.mpc.time_budget_s = kInf;   // no solver budget
   EXPECT_NO_THROW(c.validate());
   EXPECT_NO_THROW(build_planner(c));

@@ -150,6 +150,76 @@ TEST(PlannerHostile, ReusedIds) {
   EXPECT_EQ(h.ledger().pathwise_failures, 0);
 }
 
+TEST(PlannerHostile, ExceptionRadiusDecidesWhichVanishedTracksAreCharged) {
+  // PlannerConfig::exception_radius_m only decides what the ledger charges to B: two planners
+  // that differ in it alone issue the same commands on the same input. Walker 0 starts 1.5 m
+  // to the robot's left, walker 1 3.2 m away on its right (behind); both vanish from the
+  // tracker within the first second, before the robot has moved far.
+  PlannerConfig narrow = testing::deterministic_config();
+  narrow.exception_radius_m = 2.5;  // the default
+  PlannerConfig wide = narrow;
+  wide.exception_radius_m = kInf;  // the relevance radius, 5 m
+  Harness hn(narrow);
+  Harness hw(wide);
+  for (Harness* h : {&hn, &hw}) h->walkers()[0].p = Vec2(-1.5, 0.0);
+  for (int i = 0; i < 4; ++i) {
+    const Planner::Report& rn = hn.cycle();
+    const Planner::Report& rw = hw.cycle();
+    ASSERT_EQ(rn.command, rw.command) << "cycle " << i;
+    ASSERT_EQ(rn.mode, rw.mode) << "cycle " << i;
+  }
+  const auto drop = [](TrackId id) {
+    return [id](Planner::Input&, std::vector<PedestrianObservation>& obs) {
+      for (std::size_t i = 0; i < obs.size(); ++i) {
+        if (obs[i].id == id) {
+          obs.erase(obs.begin() + static_cast<std::ptrdiff_t>(i));
+          return;
+        }
+      }
+    };
+  };
+  const auto distance = [](Harness& h, int walker) {
+    return (h.walkers()[static_cast<std::size_t>(walker)].p - h.state().head<2>()).norm();
+  };
+  // Walker 1, beyond 2.5 m, could not reach the robot's clearance within one step: charged
+  // only when B is judged within the whole relevance radius.
+  ASSERT_GT(distance(hn, 1), 3.0);
+  const std::int64_t bn = hn.ledger().perception_exceptions;
+  const std::int64_t bw = hw.ledger().perception_exceptions;
+  EXPECT_FALSE(hn.cycle(drop(1)).perception_exception);
+  EXPECT_TRUE(hw.cycle(drop(1)).perception_exception);
+  EXPECT_EQ(hn.ledger().perception_exceptions, bn);
+  EXPECT_EQ(hw.ledger().perception_exceptions, bw + 1);
+  hn.walkers().erase(hn.walkers().begin() + 1);
+  hw.walkers().erase(hw.walkers().begin() + 1);
+  // Walker 0, within 2 m, is charged in both.
+  ASSERT_LT(distance(hn, 0), 2.0);
+  EXPECT_TRUE(hn.cycle(drop(0)).perception_exception);
+  EXPECT_TRUE(hw.cycle(drop(0)).perception_exception);
+  // A walker born 2 m from the robot is charged in both, one born 4 m away only with the wide
+  // radius.
+  hn.clean(5);
+  hw.clean(5);
+  for (Harness* h : {&hn, &hw}) {
+    const Vec2 robot = h->state().head<2>();
+    h->walkers().push_back({40, robot + Vec2(4.0, 0.0), Vec2(0.0, 0.6), 0.25});
+  }
+  EXPECT_FALSE(hn.cycle().perception_exception);
+  EXPECT_TRUE(hw.cycle().perception_exception);
+  hn.clean(5);
+  hw.clean(5);
+  for (Harness* h : {&hn, &hw}) {
+    const Vec2 robot = h->state().head<2>();
+    h->walkers().push_back({41, robot + Vec2(-2.0, 0.5), Vec2(0.0, 0.6), 0.25});
+  }
+  EXPECT_TRUE(hn.cycle().perception_exception);
+  EXPECT_TRUE(hw.cycle().perception_exception);
+  EXPECT_EQ(hn.ledger().pathwise_failures, 0);
+  EXPECT_EQ(hw.ledger().pathwise_failures, 0);
+  // Same commands all along: the robots are where each other is.
+  EXPECT_EQ(hn.state(), hw.state());
+}
+
 TEST(PlannerHostile, TimeGoingBackwardsOrRepeating) {
   Harness h;
   h.clean(15);

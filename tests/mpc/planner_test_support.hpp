@@ -194,6 +194,9 @@ inline PlannerConfig deterministic_config() {
   c.calibrator.cpi.proportional_lr = false;
   c.calibrator.cpi.learning_rate = 0.05;
   c.calibrator.cpi.k_i = 0.5;
+  // B within the whole relevance radius (5 m): the walkers of PlannerHarness are 3 m to the
+  // side, and the fault tests expect a vanished or reborn walker to be charged.
+  c.exception_radius_m = std::numeric_limits<double>::infinity();
   return c;
 }
 
