@@ -290,6 +290,57 @@ struct PlannerConfig {
   }
 };
 
+/// What the robot and the crowd can do within one planning step, for the radius conditions of
+/// Theorem 1 (docs/guarantees.md, "Relevance"). Speeds are upper bounds, not typical values.
+struct ReachAssumptions {
+  double dt_s = 0.2;                      ///< planning step, s (> 0)
+  double robot_speed_max_mps = 1.0;       ///< the robot's largest speed, m/s (>= 0)
+  double pedestrian_speed_max_mps = 2.5;  ///< the fastest pedestrian's speed, m/s (>= 0)
+  double pedestrian_radius_max_m = 0.25;  ///< the largest pedestrian body radius R_j, m (>= 0)
+  /// Largest distance of a one-step forecast from the last observed position, m (>= 0); NaN
+  /// (default): pedestrian_speed_max_mps * dt_s, which bounds constant-velocity forecasts.
+  double forecast_step_max_m = std::numeric_limits<double>::quiet_NaN();
+
+  void validate() const {
+    detail::require(std::isfinite(dt_s) && dt_s > 0.0, "ReachAssumptions::dt_s",
+                    "must be finite and > 0");
+    detail::require(std::isfinite(robot_speed_max_mps) && robot_speed_max_mps >= 0.0,
+                    "ReachAssumptions::robot_speed_max_mps", "must be finite and >= 0");
+    detail::require(std::isfinite(pedestrian_speed_max_mps) && pedestrian_speed_max_mps >= 0.0,
+                    "ReachAssumptions::pedestrian_speed_max_mps", "must be finite and >= 0");
+    detail::require(std::isfinite(pedestrian_radius_max_m) && pedestrian_radius_max_m >= 0.0,
+                    "ReachAssumptions::pedestrian_radius_max_m", "must be finite and >= 0");
+    detail::require(std::isnan(forecast_step_max_m) ||
+                        (std::isfinite(forecast_step_max_m) && forecast_step_max_m >= 0.0),
+                    "ReachAssumptions::forecast_step_max_m", "must be NaN or finite and >= 0");
+  }
+};
+
+/// The smallest PlannerConfig::relevance_radius_m for which no pedestrian left out of J_k can
+/// violate the clearance at k+1: d_safe + R_r + R_j + (v_ped + v_robot) dt, metres (certifier:
+/// d_safe and R_r). Throws ConfigError naming the field of a bad argument.
+inline double minimum_relevance_radius_m(const CertifierConfig& certifier,
+                                         const ReachAssumptions& a) {
+  certifier.validate();
+  a.validate();
+  return certifier.d_safe_m + certifier.robot_radius_m + a.pedestrian_radius_max_m +
+         (a.pedestrian_speed_max_mps + a.robot_speed_max_mps) * a.dt_s;
+}
+
+/// The smallest PlannerConfig::exception_radius_m for which Theorem 1's pathwise step holds: a
+/// track whose one-step forecast lay farther away when it vanished cannot violate the clearance
+/// at the next step. minimum_relevance_radius_m plus the forecast's one-step distance from the
+/// last observation (ReachAssumptions::forecast_step_max_m), metres. With the evaluation's
+/// values (d_safe 0.1 m, R_r 0.35 m, R_j 0.25 m, walkers up to 2.34 m/s, a 1 m/s robot,
+/// dt = 0.2 s, constant velocity) it is 1.84 m; the default 2.5 m covers 3.5 m/s walkers.
+inline double minimum_exception_radius_m(const CertifierConfig& certifier,
+                                         const ReachAssumptions& a) {
+  const double base = minimum_relevance_radius_m(certifier, a);
+  const double jump = std::isnan(a.forecast_step_max_m) ? a.pedestrian_speed_max_mps * a.dt_s
+                                                        : a.forecast_step_max_m;
+  return base + jump;
+}
+
 /// The calibrator configuration of each horizon tau = 1..H (index tau-1) that CoCoNavPlanner
 /// builds from `c` at planning step `dt` (seconds): PlannerConfig::calibrator, with the learning
 /// rates divided by tau^p (PlannerConfig::delay_learning_rate_exponent, tau >= 2) and the prior

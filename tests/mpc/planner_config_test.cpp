@@ -85,6 +85,53 @@ TEST(PlannerConfig, RejectsBadTopLevelFields) {
                          "PlannerConfig::score");
 }
 
+TEST(PlannerConfig, ReachRadiiFollowTheRadiusConditions) {
+  // The evaluation: d_safe 0.1 m, R_r 0.35 m, walkers of 0.25 m up to 1.3 x 1.8 m/s, a 1 m/s
+  // robot, dt = 0.2 s, constant-velocity forecasts (docs/guarantees.md, "Relevance").
+  const CertifierConfig cert;
+  ReachAssumptions a;
+  a.pedestrian_speed_max_mps = 2.34;
+  EXPECT_NEAR(minimum_relevance_radius_m(cert, a), 0.1 + 0.35 + 0.25 + 3.34 * 0.2, 1e-12);
+  EXPECT_NEAR(minimum_exception_radius_m(cert, a), 0.1 + 0.35 + 0.25 + 3.34 * 0.2 + 0.468, 1e-12);
+  // The defaults cover their documented ranges: 3.5 m/s walkers at dt = 0.2 s, 1.75 m/s at
+  // dt = 0.4 s.
+  const PlannerConfig defaults;
+  a.pedestrian_speed_max_mps = 3.5;
+  EXPECT_LE(minimum_exception_radius_m(cert, a), defaults.exception_radius_m);
+  EXPECT_LE(minimum_relevance_radius_m(cert, a), defaults.relevance_radius_m);
+  a.dt_s = 0.4;
+  a.pedestrian_speed_max_mps = 1.75;
+  EXPECT_LE(minimum_exception_radius_m(cert, a), defaults.exception_radius_m + 1e-12);
+  a.pedestrian_speed_max_mps = 2.0;
+  EXPECT_GT(minimum_exception_radius_m(cert, a), defaults.exception_radius_m);
+  // An explicit forecast bound replaces v_ped dt.
+  a.forecast_step_max_m = 0.0;
+  EXPECT_NEAR(minimum_exception_radius_m(cert, a), minimum_relevance_radius_m(cert, a), 1e-12);
+  // Bad assumptions name their field.
+  const auto field_of = [&](const std::function<void(ReachAssumptions&)>& spoil) {
+    ReachAssumptions bad;
+    spoil(bad);
+    try {
+      (void)minimum_exception_radius_m(cert, bad);
+    } catch (const ConfigError& e) {
+      return std::string(e.field());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(field_of([](ReachAssumptions& r) { r.dt_s = 0.0; }), "ReachAssumptions::dt_s");
+  EXPECT_EQ(field_of([](ReachAssumptions& r) { r.robot_speed_max_mps = -1.0; }),
+            "ReachAssumptions::robot_speed_max_mps");
+  EXPECT_EQ(field_of([](ReachAssumptions& r) { r.pedestrian_speed_max_mps = kInf; }),
+            "ReachAssumptions::pedestrian_speed_max_mps");
+  EXPECT_EQ(field_of([](ReachAssumptions& r) { r.pedestrian_radius_max_m = kNan; }),
+            "ReachAssumptions::pedestrian_radius_max_m");
+  EXPECT_EQ(field_of([](ReachAssumptions& r) { r.forecast_step_max_m = -0.1; }),
+            "ReachAssumptions::forecast_step_max_m");
+  CertifierConfig bad_cert;
+  bad_cert.d_safe_m = -1.0;
+  EXPECT_THROW((void)minimum_relevance_radius_m(bad_cert, ReachAssumptions{}), ConfigError);
+}
+
 TEST(PlannerConfig, AcceptsDocumentedInfinities) {
   PlannerConfig c;
   c.deadline_s = kInf;          // no deadline
