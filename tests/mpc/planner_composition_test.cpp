@@ -83,8 +83,11 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_FALSE(c.filter.evasive_continuations);    // measured, not adopted
   EXPECT_EQ(c.acceleration_scale_s2pm, 1.0);       // per-pedestrian scales
   EXPECT_EQ(c.acceleration_scale_max, 2.0);
-  EXPECT_TRUE(c.guidance.enabled);  // route guidance of the MPC reference
+  EXPECT_TRUE(c.guidance.enabled);       // route guidance of the MPC reference
+  EXPECT_EQ(c.exception_radius_m, 2.5);  // B within one step's reach
+  EXPECT_EQ(c.relevance_radius_m, 5.0);
   const PlannerConfig p = paper_planner_config();
+  EXPECT_TRUE(std::isinf(p.exception_radius_m));  // B within the relevance radius
   EXPECT_EQ(p.score, JointScore::kStacked);
   EXPECT_EQ(p.feedback, CalibrationFeedback::kRawThreshold);
   EXPECT_EQ(p.certifier.pedestrian_horizon, 0);
