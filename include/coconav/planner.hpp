@@ -259,8 +259,7 @@ struct PlannerConfig {
                     "PlannerConfig::relevance_radius_m", "must be positive");
     detail::require(exception_radius_m > 0.0 && !std::isnan(exception_radius_m),
                     "PlannerConfig::exception_radius_m",
-                    "must be positive (+inf: the relevance "
-                    "radius)");
+                    "must be positive (+inf: the relevance radius)");
     detail::require(score == JointScore::kStacked || score == JointScore::kMax,
                     "PlannerConfig::score", "unknown joint score");
     detail::require(feedback == CalibrationFeedback::kRawThreshold ||
