@@ -111,6 +111,20 @@ TEST(RouteGuidance, AGoalInsideAClosedBoxHasNoRouteAndIsReturned) {
   EXPECT_TRUE(std::isinf(g.report().route_cost));
 }
 
+TEST(RouteGuidance, AGoalInsideAnObstacleMarginIsStillRoutedTo) {
+  // A goal 0.3 m in front of a wall (a docking spot): its cell is within the 0.5 m clearance
+  // and closed, yet the route ends there, so the waypoint still leads along the free line.
+  StaticObstacles wall;
+  wall.segments.push_back({Vec2(-5.0, 10.3), Vec2(5.0, 10.3)});
+  RouteGuidance g;
+  const Vec2 w = g.waypoint(Vec2(0.0, 0.0), Vec2(0.0, 10.0), standing({}), wall);
+  EXPECT_TRUE(g.report().route_found);
+  EXPECT_NEAR(w.x(), 0.0, 1e-9);
+  EXPECT_GE(w.y(), 3.0);
+  EXPECT_LE(w.y(), 4.0);
+  EXPECT_NEAR(g.report().route_cost, 10.0, 1e-9);  // ten cells of free-space cost
+}
+
 TEST(RouteGuidance, ARobotInsideAnObstacleMarginStartsFromItsBestNeighbour) {
   StaticObstacles disc;
   disc.discs.push_back({Vec2(0.0, -0.6), 0.3});  // the robot's own cell is closed

@@ -229,7 +229,8 @@ class RouteGuidance {
   // A* from the robot's cell to the goal's over the 8-neighbourhood: an edge costs its length
   // times the mean of its two cells' costs (every cell costs at least 1 per metre, so the
   // octile distance is an admissible and consistent heuristic and the route found is the
-  // cheapest). Closed cells are never entered; the start is left even when it is closed (a
+  // cheapest). Closed cells are never entered, except the goal's (a goal inside an obstacle's
+  // clearance, entered at the cost of free space); the start is left even when it is closed (a
   // robot inside an obstacle's clearance). Returns false when the goal's cell is unreachable.
   bool search(int start, int target) noexcept {
     const int n = nx_ * ny_;
@@ -262,8 +263,11 @@ class RouteGuidance {
         const int ay = cy + kDy[k];
         if (ax < 0 || ay < 0 || ax >= nx_ || ay >= ny_) continue;
         const int a = ay * nx_ + ax;
-        const double there = cost_[static_cast<std::size_t>(a)];
-        if (!std::isfinite(there)) continue;
+        double there = cost_[static_cast<std::size_t>(a)];
+        if (!std::isfinite(there)) {
+          if (a != target) continue;
+          there = 1.0;  // a goal inside an obstacle's clearance is still reached
+        }
         const double step =
             (k < 4 ? cell_ : diag) * 0.5 * (std::isfinite(here) ? here + there : 2.0 * there);
         const double nd = g + step;
