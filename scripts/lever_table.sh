@@ -44,6 +44,8 @@ levers=(
   "pedestrian certificate H_c = 2|coconav|certifier.pedestrian_horizon=2|"
   "brake when nothing is certified|coconav|filter.fallback=0|"
   "one restart of the MPC|coconav|nominal_restarts=1|"
+  "MPC radius cap 1 m (default 5 m)|coconav|mpc.q_cap_m=1|"
+  "MPC radius growth cap 0.25 m/s|coconav|mpc.q_cap_rate_mps=0.25|"
   "cruise 0.6 m/s|coconav|desired_speed_mps=0.6|"
   "continuous deployment|coconav||--continuous"
 )
