@@ -100,9 +100,59 @@ void BM_PredictLearned(benchmark::State& state) {
   run(state, p);
 }
 
+// The online blend scores the forecasts of the last H calls on every call, so the crowd has
+// to move: each iteration observes the next step of the same walkers (that update is not
+// timed) and then forecasts.
+void BM_PredictLearnedOnline(benchmark::State& state) {
+  coconav::LearnedPredictorConfig c;
+  c.horizon = kHorizon;
+  c.dt_s = kDt;
+  c.max_pedestrians = kCapacity;
+  c.online_blend = true;
+  coconav::LearnedPredictor p(c, weights_path());
+  const int n = static_cast<int>(state.range(0));
+  coconav::TrackHistory tracks(coconav::TrackHistoryConfig{kHistory, kCapacity});
+  coconav::Forecast out(kHorizon, kCapacity);
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> pos(-5.0, 5.0), angle(-M_PI, M_PI), speed(1.0, 1.6);
+  std::vector<coconav::PedestrianObservation> frame(static_cast<std::size_t>(n));
+  std::vector<coconav::Vec2> start(static_cast<std::size_t>(n)), vel(start.size());
+  for (std::size_t i = 0; i < start.size(); ++i) {
+    frame[i].id = static_cast<coconav::TrackId>(i + 1);
+    start[i] = coconav::Vec2(pos(rng), pos(rng));
+    const double a = angle(rng);
+    vel[i] = speed(rng) * coconav::Vec2(std::cos(a), std::sin(a));
+  }
+  std::int64_t k = 0;
+  const auto observe = [&]() {
+    // A slow sideways drift, so that constant velocity is not exact and the blend has errors.
+    for (std::size_t i = 0; i < start.size(); ++i)
+      frame[i].position =
+          start[i] + (kDt * static_cast<double>(k)) * vel[i] +
+          0.3 * std::sin(0.05 * static_cast<double>(k)) * coconav::Vec2(-vel[i].y(), vel[i].x());
+    tracks.update(k++, frame);
+  };
+  for (int warm = 0; warm <= kHorizon; ++warm) {
+    observe();
+    out.clear();
+    p(tracks, out);
+  }
+  for (auto _ : state) {
+    state.PauseTiming();
+    observe();
+    out.clear();
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(p(tracks, out));
+    benchmark::ClobberMemory();
+  }
+  state.counters["pedestrians"] = static_cast<double>(n);
+  state.counters["blend"] = p.blend();
+}
+
 }  // namespace
 
 BENCHMARK(BM_PredictConstantVelocity)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictSocialForce)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictHelbingMolnar)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictLearned)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictLearnedOnline)->Arg(12)->Arg(48)->Unit(benchmark::kMicrosecond);

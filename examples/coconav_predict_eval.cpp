@@ -5,7 +5,8 @@
 /// sees the OBS observed points of that pedestrian and the tracks of everybody else present at
 /// the last observed frame (as a tracker would), and forecasts PRED steps.
 ///
-///   coconav_predict_eval SCENE... --predictor {cv,social-force,helbing-molnar,learned}
+///   coconav_predict_eval SCENE... --predictor
+///   {cv,social-force,helbing-molnar,learned,learned-online}
 ///       [--obs 8] [--pred 12] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...
 ///
 /// --sf sets a SocialForceConfig field by its member name (for example
@@ -30,7 +31,8 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: coconav_predict_eval SCENE... --predictor {cv,social-force,helbing-molnar,learned} "
+    "usage: coconav_predict_eval SCENE... --predictor "
+    "{cv,social-force,helbing-molnar,learned,learned-online} "
     "[--obs N] [--pred N] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...";
 
 [[noreturn]] void fail(const std::string& why) {
@@ -169,20 +171,27 @@ int main(int argc, char** argv) {
     }
   }
   if (scenes.empty()) fail(std::string("missing SCENE (") + kUsage + ")");
-  if (predictor_name.empty()) fail("missing --predictor {cv,social-force,helbing-molnar,learned}");
+  if (predictor_name.empty())
+    fail("missing --predictor {cv,social-force,helbing-molnar,learned,learned-online}");
   if (!coconav::cli::known_predictor(predictor_name))
-    fail("--predictor must be cv, social-force, helbing-molnar or learned, got '" + predictor_name +
-         "'");
+    fail("--predictor must be cv, social-force, helbing-molnar, learned or learned-online, got '" +
+         predictor_name + "'");
 
   constexpr int kMaxTracks = 128;
   constexpr double kStepS = 0.4;  // the benchmark's annotation step
-  std::unique_ptr<coconav::cli::AnyPredictor> predictor;
-  try {
-    predictor = coconav::cli::make_predictor(predictor_name, obs, pred, kStepS, kMaxTracks, weights,
-                                             social_force);
-  } catch (const std::exception& e) {
-    fail(e.what());
-  }
+  // One predictor per scene: each scene is a deployment of its own (the online blend of
+  // `learned-online` starts afresh; the other predictors keep no state between calls).
+  const auto make = [&]() {
+    std::unique_ptr<coconav::cli::AnyPredictor> p;
+    try {
+      p = coconav::cli::make_predictor(predictor_name, obs, pred, kStepS, kMaxTracks, weights,
+                                       social_force);
+    } catch (const std::exception& e) {
+      fail(e.what());
+    }
+    return p;
+  };
+  make();  // a bad weight file fails before any scene is read
 
   std::vector<SceneResult> results;
   for (const std::string& path : scenes) {
@@ -193,6 +202,7 @@ int main(int argc, char** argv) {
       fail(e.what());
     }
     if (scene.frames.empty()) fail(path + ": no observations");
+    const std::unique_ptr<coconav::cli::AnyPredictor> predictor = make();
     results.push_back(evaluate(path, scene, *predictor, obs, pred, kMaxTracks));
   }
 

@@ -2,9 +2,10 @@
 /// @file
 /// Per-horizon coverage of the conformal calibrators on a recorded ETH/UCY scene, with the
 /// constant-velocity predictor (L = 8, H = 12), run causally over the whole scene.
-/// --predictor {cv,social-force,helbing-molnar,learned} replays another predictor's errors instead
-/// (cv is then constant velocity from the newest displacement, as in coconav_predict_eval; the
-/// learned weights come from --weights, default data/predictors/learned_mlp.txt).
+/// --predictor {cv,social-force,helbing-molnar,learned,learned-online} replays another predictor's
+/// errors instead (cv is then constant velocity from the newest displacement, as in
+/// coconav_predict_eval; the learned weights come from --weights, default
+/// data/predictors/learned_mlp.txt).
 ///
 ///   coconav_replay_calibration SCENE_FILE [--method {cpi,pcontrol,aci}] [--alpha A]
 ///       [--score {stacked,max}] [--json FILE] [--frame-step N]
@@ -29,7 +30,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: coconav_replay_calibration SCENE_FILE [--method {cpi,pcontrol,aci}] [--alpha A] "
     "[--score {stacked,max}] [--json FILE] [--frame-step N] [--lr X] [--csat X] [--ki X] "
-    "[--window N] [--predictor {cv,social-force,helbing-molnar,learned}] [--weights FILE]";
+    "[--window N] [--predictor {cv,social-force,helbing-molnar,learned,learned-online}] [--weights "
+    "FILE]";
 
 constexpr const char* kExitStatus =
     "exit status: 0 done; 2 bad arguments, a bad SCENE_FILE or a --json FILE that cannot be\n"
@@ -108,8 +110,10 @@ int main(int argc, char** argv) {
     } else if (a == "--predictor") {
       predictor_name = value();
       if (!coconav::cli::known_predictor(predictor_name))
-        fail("--predictor must be cv, social-force, helbing-molnar or learned, got '" +
-             predictor_name + "'");
+        fail(
+            "--predictor must be cv, social-force, helbing-molnar, learned or learned-online, got "
+            "'" +
+            predictor_name + "'");
     } else if (a == "--weights") {
       weights = value();
     } else if (!a.empty() && a[0] == '-') {

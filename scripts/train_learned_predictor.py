@@ -22,6 +22,7 @@ Usage (each writes nothing outside its arguments):
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo [--json FILE]
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --neighbours 3  # experiment
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --ensemble 5    # experiment
+  nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py loo --weights-dir DIR  # folds
   nice -n 10 /usr/bin/python3 scripts/train_learned_predictor.py train \
       --out data/predictors/learned_mlp.txt --reference tests/data/learned/reference.txt
 The data folder is ../shared/data/eth_ucy (override with --data or COCONAV_ETH_UCY_DIR).
@@ -379,6 +380,9 @@ def main():
     ap.add_argument("--ensemble", type=int, default=1,
                     help="loo only: evaluate the mean forecast of K models trained with seeds "
                          "seed .. seed + K - 1 (experiment; the C++ predictor runs one model)")
+    ap.add_argument("--weights-dir",
+                    help="loo only: also write each fold's weights to "
+                         "DIR/loo_<scene>_seed<S>.txt (for coconav_predict_eval --weights)")
     ap.add_argument("--neighbour-radius", type=float, default=NEIGHBOUR_RADIUS_M,
                     help="loo only: neighbours farther than this many metres are absent")
     args = ap.parse_args()
@@ -388,6 +392,8 @@ def main():
         ap.error("--ensemble must be >= 1")
     if args.ensemble > 1 and args.mode != "loo":
         ap.error("--ensemble is an experiment of 'loo': the C++ predictor runs one model")
+    if args.weights_dir and (args.mode != "loo" or args.ensemble > 1 or args.neighbours > 0):
+        ap.error("--weights-dir is an option of 'loo' with one model and no neighbour features")
     if args.neighbours > 0 and args.mode != "loo":
         ap.error("--neighbours is an experiment of 'loo': the C++ predictor reads no neighbour "
                  "features, so 'train' cannot write them")
@@ -421,6 +427,13 @@ def main():
             forecasts = []
             for member in range(args.ensemble):
                 model = train(train_w, args.seed + member, args.epochs, log, train_near)
+                if args.weights_dir:
+                    os.makedirs(args.weights_dir, exist_ok=True)
+                    write_weights(model, os.path.join(
+                        args.weights_dir, "loo_%s_seed%d.txt" % (held.split(".")[0], args.seed)),
+                        {"trained_by": "scripts/train_learned_predictor.py loo --seed %d "
+                                       "--epochs %d (fold without %s)" %
+                                       (args.seed, args.epochs, held)})
                 forecasts.append(predict_positions(model, w[:, :OBS], np.full(len(w), OBS),
                                                    near.get(held)))
             a, f = ade_fde(np.mean(forecasts, 0), w[:, OBS:])

@@ -160,6 +160,10 @@ int main() {
     lc.max_pedestrians = kCapacity;
     coconav::LearnedPredictor learned(lc, weights);
     report(dt < 0.3 ? "learned, dt 0.2" : "learned, dt 0.4", measure(learned, dt, L));
+    lc.online_blend = true;
+    coconav::LearnedPredictor online(lc, weights);
+    report(dt < 0.3 ? "learned, online blend, dt 0.2" : "learned, online blend, dt 0.4",
+           measure(online, dt, L));
   }
   // The counter itself must work: a vector growth while counting is seen.
   g_allocations = 0;

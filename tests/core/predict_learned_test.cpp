@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -179,6 +180,148 @@ TEST(LearnedPredictor, BadWeightFilesAreConfigErrors) {
   LearnedPredictorConfig bad;
   bad.dt_s = 0.0;
   EXPECT_THROW(LearnedPredictor(bad, kWeights), ConfigError);
+}
+
+// A network (O = 3, P = 12, step 0.4 s) whose residual is a constant speed-up along the
+// newest displacement: r_t = (t * gain, 0) in the canonical frame, whatever the input.
+LearnedWeights speed_up_network(double gain) {
+  LearnedWeights w;
+  w.obs_steps = 3;
+  w.pred_steps = 12;
+  w.step_s = 0.4;
+  w.feature_scale = 2.0;
+  w.min_heading_m = 1e-4;
+  LearnedWeights::Layer layer;
+  layer.weight = Eigen::MatrixXd::Zero(24, 6);
+  layer.bias = Eigen::VectorXd::Zero(24);
+  for (int t = 1; t <= 12; ++t) layer.bias(2 * (t - 1)) = t * gain;
+  w.layers.push_back(layer);
+  return w;
+}
+
+// Walks `walkers` pedestrians for `steps` steps of dt with per-step displacement
+// v_k = v0 + k accel (along x, rows 1 m apart), feeding each frame to the predictor, and
+// returns the blend after the last call.
+double blend_after(LearnedPredictor& p, int steps, double dt, double v0, double accel) {
+  TrackHistory h(TrackHistoryConfig{8, 8});
+  Forecast out(p.config().horizon, 8);
+  std::vector<PedestrianObservation> frame(4);
+  std::vector<double> x(4, 0.0);
+  for (int k = 0; k < steps; ++k) {
+    for (std::size_t i = 0; i < frame.size(); ++i) {
+      frame[i].id = static_cast<TrackId>(i + 1);
+      frame[i].position = Vec2(x[i], static_cast<double>(i));
+      x[i] += (v0 + accel * k) * dt;
+    }
+    h.update(k, frame);
+    out.clear();
+    EXPECT_TRUE(p(h, out));
+  }
+  return p.blend();
+}
+
+// Without evidence the blend is 1: the forecast is the network's, exactly as without it.
+TEST(LearnedPredictor, OnlineBlendStartsFromTheNetwork) {
+  LearnedPredictorConfig c;
+  c.horizon = 12;
+  c.dt_s = 0.4;
+  LearnedPredictor plain(c, kWeights);
+  c.online_blend = true;
+  LearnedPredictor online(c, kWeights);
+  EXPECT_EQ(online.blend(), 1.0);
+  const TrackHistory h = history_of({{0.0, 0.0}, {0.4, 0.1}, {0.9, 0.1}, {1.3, 0.3}}, 8);
+  Forecast a(12, 4), b(12, 4);
+  ASSERT_TRUE(plain(h, a));
+  ASSERT_TRUE(online(h, b));
+  for (int tau = 1; tau <= 12; ++tau) EXPECT_EQ(a.at(0, tau), b.at(0, tau)) << tau;
+  EXPECT_EQ(online.blend_scored(), 0);
+}
+
+// Walkers at constant speed: the network's speed-up is pure error, the blend falls to 0 and
+// the forecast becomes constant velocity. Accelerating walkers: the speed-up is right (it
+// even falls short), and the blend stays 1.
+TEST(LearnedPredictor, OnlineBlendFollowsTheNetworksMatureErrors) {
+  LearnedPredictorConfig c;
+  c.horizon = 12;
+  c.dt_s = 0.4;
+  c.max_pedestrians = 8;
+  c.online_blend = true;
+  {
+    LearnedPredictor p(c, speed_up_network(0.05));
+    EXPECT_EQ(blend_after(p, 40, c.dt_s, 0.5, 0.0), 0.0);
+    EXPECT_GT(p.blend_scored(), 0);
+    // Now the forecast is constant velocity.
+    const TrackHistory h = history_of({{0.0, 0.0}, {0.2, 0.0}, {0.4, 0.0}}, 8);
+    Forecast out(12, 4);
+    ASSERT_TRUE(p(h, out));
+    for (int tau = 1; tau <= 12; ++tau)
+      EXPECT_NEAR((out.at(0, tau) - Vec2(0.4 + 0.2 * tau, 0.0)).norm(), 0.0, 1e-12) << tau;
+    p.reset_blend();
+    EXPECT_EQ(p.blend(), 1.0);
+    EXPECT_EQ(p.blend_scored(), 0);
+  }
+  {
+    LearnedPredictor p(c, speed_up_network(0.02));
+    EXPECT_EQ(blend_after(p, 40, c.dt_s, 0.2, 0.02), 1.0);
+    EXPECT_GT(p.blend_scored(), 0);
+  }
+  // In between: walkers whose speed grows by 0.025 m/s per step are t (t + 1) / 2 cm ahead of
+  // constant velocity after t steps, the network says 10 t cm; over t = 1..12 the summed
+  // error is smallest at s = 0.5 (0.94 m per forecast, against 1.08 m at 0.4 and 1.16 m at
+  // 0.6).
+  {
+    LearnedPredictor p(c, speed_up_network(0.1));
+    EXPECT_DOUBLE_EQ(blend_after(p, 60, c.dt_s, 0.2, 0.025), 0.5);
+  }
+}
+
+// The blend scores a forecast only when its target has been observed: a track that vanishes
+// and comes back is a new segment, and nothing issued before the gap is scored against it.
+TEST(LearnedPredictor, OnlineBlendScoresOnlyTracksObservedThroughout) {
+  LearnedPredictorConfig c;
+  c.horizon = 4;
+  c.dt_s = 0.4;
+  c.max_pedestrians = 4;
+  c.online_blend = true;
+  LearnedPredictor p(c, speed_up_network(0.05));
+  TrackHistory h(TrackHistoryConfig{8, 4});
+  Forecast out(4, 4);
+  PedestrianObservation o;
+  o.id = 3;
+  for (int k = 0; k < 3; ++k) {  // three points: the first full network input at k = 2
+    o.position = Vec2(0.5 * k, 0.0);
+    h.update(k, {o});
+    out.clear();
+    ASSERT_TRUE(p(h, out));
+  }
+  EXPECT_EQ(p.blend_scored(), 0);  // nothing issued from a full input has matured yet
+  h.update(3, {});                 // the track is lost ...
+  out.clear();
+  p(h, out);
+  for (int k = 4; k < 7; ++k) {  // ... and comes back as a new segment with two points
+    o.position = Vec2(0.5 * k, 0.0);
+    h.update(k, {o});
+    out.clear();
+    ASSERT_TRUE(p(h, out));
+  }
+  EXPECT_EQ(p.blend_scored(), 0);  // the forecast of k = 2 never meets its target
+  o.position = Vec2(3.5, 0.0);
+  h.update(7, {o});
+  out.clear();
+  ASSERT_TRUE(p(h, out));
+  EXPECT_EQ(p.blend_scored(), 1);  // the forecast of k = 6 (a full input) for tau = 1
+}
+
+TEST(LearnedPredictor, OnlineBlendForgettingIsValidated) {
+  LearnedPredictorConfig c;
+  c.blend_forgetting = 0.0;
+  EXPECT_THROW(c.validate(), ConfigError);
+  c.blend_forgetting = 1.5;
+  EXPECT_THROW(c.validate(), ConfigError);
+  c.blend_forgetting = std::nan("");
+  EXPECT_THROW(c.validate(), ConfigError);
+  c.blend_forgetting = 1.0;
+  EXPECT_NO_THROW(c.validate());
 }
 
 }  // namespace

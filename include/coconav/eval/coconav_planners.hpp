@@ -115,6 +115,9 @@ struct CoCoNavEvalConfig {
 #else
       "data/predictors/learned_mlp.txt";
 #endif
+  /// EvalPredictorKind::kLearned: LearnedPredictorConfig::online_blend (docs/prediction.md,
+  /// "Online blend"); the blend starts afresh with every episode's pipeline.
+  bool learned_online_blend = false;
 
   /// @throws ConfigError naming the first invalid field.
   void validate() const {
@@ -363,6 +366,9 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
       {"oracle_error_fraction", false,
        "coconav-oracle: forecast = truth + f (constant velocity - truth), f in [0, 1] (adapter)",
        [](PlannerConfig&, double) {}},
+      {"learned_online_blend", true,
+       "coconav-learned: online blend of the network's residual, 0 off, 1 on (adapter)",
+       [](PlannerConfig&, double) {}},
       {"verify", true, "a posteriori verification: 0 off (soft-only), 1 on",
        [](PlannerConfig& c, double v) { c.verify = v != 0.0; }},
       {"mpc.goal_slowdown_radius_m", false, "MPC speed reference slows inside this radius, m",
@@ -421,7 +427,7 @@ class EvalPredictor {
   /// @throws ConfigError when a predictor's configuration or the weight file is invalid.
   EvalPredictor(const ConstantVelocityConfig& config, EvalPredictorKind kind, double dt_s,
                 int max_pedestrians, const std::string& weights_path,
-                bool crowd_reacts_to_robot = false)
+                bool crowd_reacts_to_robot = false, bool online_blend = false)
       : cv_(config), kind_(kind), horizon_{config.horizon} {
     if (kind == EvalPredictorKind::kSocialForce) {
       SocialForceConfig c;
@@ -435,6 +441,7 @@ class EvalPredictor {
       c.horizon = config.horizon;
       c.dt_s = dt_s;
       c.max_pedestrians = max_pedestrians;
+      c.online_blend = online_blend;
       learned_ = std::make_shared<LearnedPredictor>(c, weights_path);
     } else if (kind == EvalPredictorKind::kHelbingMolnar) {
       HelbingMolnarConfig c;  // the crowd model's parameters (docs/evaluation.md)
@@ -541,7 +548,8 @@ class CoCoNavEvalPlanner final : public Planner {
     pipeline_ = std::make_unique<Pipeline>(
         Unicycle(u),
         EvalPredictor(cv, config_.predictor, context.dt_s, c.max_pedestrians,
-                      config_.learned_weights_path, context.crowd_reacts_to_robot),
+                      config_.learned_weights_path, context.crowd_reacts_to_robot,
+                      config_.learned_online_blend),
         c);
     pipeline_->predictor().set_crowd_obstacles(context.crowd_obstacles);
     if (!carried.empty()) pipeline_->restore_calibration(carried);

@@ -138,6 +138,9 @@ inline const std::vector<MethodEntry>& method_registry() {
                              if (p.key == "oracle_error_fraction") {
                                c.oracle_error_fraction = p.value;
                              }
+                             if (p.key == "learned_online_blend") {
+                               c.learned_online_blend = p.value != 0.0;
+                             }
                            }
                            c.carry_calibration = o.continuous;
                            return std::make_unique<CoCoNavEvalPlanner>(c);

@@ -7,10 +7,13 @@
 /// here with Eigen only. The weights are read from a text file at construction.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <istream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -28,6 +31,18 @@ struct LearnedPredictorConfig {
   int horizon = 12;          ///< H: forecast steps, >= 1
   double dt_s = 0.4;         ///< planning step, s, > 0 (the planner's dynamics dt)
   int max_pedestrians = 64;  ///< tracks forecast per call (scratch size), >= 1
+  /// Online blend (docs/prediction.md, "Online blend"): the forecast is constant velocity plus
+  /// s times the network's residual, s in {0, 0.1, ..., 1} the level with the smallest summed
+  /// displacement error on this predictor's own earlier forecasts whose targets have been
+  /// observed since (causal: a forecast issued at step k - l for tau = l is scored at step k,
+  /// for tracks observed throughout, from a full network input). Ties, and no evidence yet,
+  /// give the larger s. Where the network does not help, s falls towards 0 and the forecast
+  /// towards constant velocity. false (default): s = 1, the network as trained.
+  bool online_blend = false;
+  /// Factor on the accumulated errors per call, in (0, 1]: 0.999 (default) forgets with a
+  /// time constant of 1000 calls (400 s at 0.4 s, 200 s at 0.2 s), so that s follows a robot
+  /// into another environment; 1: every scored forecast counts the same.
+  double blend_forgetting = 0.999;
 
   /// @throws ConfigError naming the field.
   void validate() const {
@@ -36,6 +51,8 @@ struct LearnedPredictorConfig {
                     "must be finite and positive");
     detail::require(max_pedestrians >= 1, "LearnedPredictorConfig::max_pedestrians",
                     "must be at least 1");
+    detail::require(blend_forgetting > 0.0 && blend_forgetting <= 1.0,
+                    "LearnedPredictorConfig::blend_forgetting", "must be in (0, 1]");
   }
 };
 
@@ -223,13 +240,42 @@ class LearnedPredictor {
     valid_.assign(static_cast<std::size_t>(n), 0);
     rot_.assign(static_cast<std::size_t>(n), Eigen::Matrix2d::Identity());
     path_.assign(static_cast<std::size_t>(P) + 1, Vec2::Zero());
+    cv_path_.assign(static_cast<std::size_t>(P) + 1, Vec2::Zero());
+    if (config_.online_blend) {
+      const std::size_t slots = us(config_.horizon) + 1;
+      issued_.assign(slots, Issued{});
+      issued_ids_.assign(slots * us(n), 0);
+      issued_cv_.assign(slots * us(n) * us(config_.horizon), Vec2::Zero());
+      issued_res_.assign(slots * us(n) * us(config_.horizon), Vec2::Zero());
+    }
   }
 
   const LearnedPredictorConfig& config() const noexcept { return config_; }
   const LearnedWeights& weights() const noexcept { return weights_; }
 
+  /// The residual weight s of the next forecast: 1 without LearnedPredictorConfig::online_blend.
+  double blend() const noexcept {
+    if (!config_.online_blend) return 1.0;
+    int best = kBlendLevels - 1;
+    for (int g = kBlendLevels - 2; g >= 0; --g) {
+      if (blend_g_[static_cast<std::size_t>(g)] < blend_g_[static_cast<std::size_t>(best)])
+        best = g;
+    }
+    return static_cast<double>(best) / (kBlendLevels - 1);
+  }
+  /// Forecast points scored by the online blend so far (0 without it).
+  long long blend_scored() const noexcept { return blend_scored_; }
+  /// Forgets the online blend's evidence and issued forecasts (s = 1 again).
+  void reset_blend() noexcept {
+    blend_g_.fill(0.0);
+    blend_scored_ = 0;
+    last_scored_step_ = std::numeric_limits<std::int64_t>::min();
+    for (Issued& slot : issued_) slot = Issued{};
+  }
+
   bool operator()(const TrackHistory& tracks, Forecast& out) noexcept {
     if (out.horizon() != config_.horizon) return false;
+    if (config_.online_blend) score_issued(tracks);
     bool complete = true;
     const int n = detail::forecastable_tracks(tracks, out, config_.max_pedestrians, complete);
     const int O = weights_.obs_steps;
@@ -253,15 +299,40 @@ class LearnedPredictor {
       std::swap(x, y);
     }
 
+    const double blend_s = blend();
+    Issued* slot = nullptr;
+    if (config_.online_blend && tracks.has_step()) {
+      slot = &issued_[slot_of(tracks.last_step())];
+      slot->step = tracks.last_step();
+      slot->count = n;
+    }
     for (int i = 0; i < n; ++i) {
       const int j = out.add(tracks.id(i), tracks.radius(i));
-      write(i, x->col(i), out, j);
+      write(i, x->col(i), out, j, blend_s, slot);
     }
     return complete;
   }
 
  private:
   static std::size_t us(int v) noexcept { return static_cast<std::size_t>(v); }
+  /// One call's issued forecasts (online blend): the step, and per track its id, the
+  /// constant-velocity part and the residual part at every tau.
+  struct Issued {
+    std::int64_t step = std::numeric_limits<std::int64_t>::min();
+    int count = 0;
+  };
+  std::size_t slot_of(std::int64_t step) const noexcept {
+    const std::int64_t m = config_.horizon + 1;
+    return static_cast<std::size_t>(((step % m) + m) % m);
+  }
+  int slot_index(const Issued& slot) const noexcept {
+    return static_cast<int>(&slot - issued_.data());
+  }
+  std::size_t issued_at(const Issued& slot, int i, int tau) const noexcept {
+    return (us(slot_index(slot)) * us(config_.max_pedestrians) + us(i)) * us(config_.horizon) +
+           us(tau - 1);
+  }
+
   Vec2& point(int i, int lag) noexcept { return points_[us(i) * us(weights_.obs_steps) + us(lag)]; }
 
   /// Resamples track i onto the network grid (points_, newest first) and writes its input.
@@ -307,35 +378,102 @@ class LearnedPredictor {
     }
   }
 
-  /// Turns the network output of track i into the forecast at the planner's steps.
+  /// Turns the network output of track i into the forecast at the planner's steps: constant
+  /// velocity plus `blend_s` times the residual; with `slot`, also stores both parts there.
   template <class Col>
-  void write(int i, const Col& r, Forecast& out, int j) noexcept {
+  void write(int i, const Col& r, Forecast& out, int j, double blend_s, Issued* slot) noexcept {
     const int P = weights_.pred_steps;
     const Vec2 p0 = point(i, 0);
+    const bool split = config_.online_blend;  // the constant-velocity part is needed too
     path_[0] = p0;
+    cv_path_[0] = p0;
     if (valid_[us(i)] < 2) {
       for (int t = 1; t <= P; ++t) path_[us(t)] = p0;
+      if (split)
+        for (int t = 1; t <= P; ++t) cv_path_[us(t)] = p0;
     } else {
       const Vec2 d1 = p0 - point(i, 1);
       const Eigen::Matrix2d& R = rot_[us(i)];
       for (int t = 1; t <= P; ++t)
         path_[us(t)] = p0 + t * d1 + R.transpose() * Vec2(r(2 * (t - 1)), r(2 * (t - 1) + 1));
+      if (split)
+        for (int t = 1; t <= P; ++t) cv_path_[us(t)] = p0 + t * d1;
     }
+    if (slot != nullptr)
+      issued_ids_[us(slot_index(*slot)) * us(config_.max_pedestrians) + us(i)] = out.id(j);
+    // Only forecasts from a full network input are evidence for the blend: it weighs the
+    // network where it saw what it was trained on.
+    const bool evidence = valid_[us(i)] >= weights_.obs_steps;
     const double per_step = config_.dt_s / weights_.step_s;  // network steps per planning step
     for (int tau = 1; tau <= config_.horizon; ++tau) {
       const double s = tau * per_step;
-      Vec2 y;
-      if (s >= P) {
-        const Vec2 last = P >= 2 ? Vec2(path_[us(P)] - path_[us(P - 1)]) : Vec2(path_[1] - p0);
-        y = path_[us(P)] + (s - P) * last;
-      } else {
-        int k = static_cast<int>(std::floor(s + 1e-9));
-        if (k > P - 1) k = P - 1;
-        double f = s - k;
-        if (f < 0.0) f = 0.0;
-        y = (1.0 - f) * path_[us(k)] + f * path_[us(k + 1)];
+      Vec2 y = at_time(path_, s);
+      if (split) {
+        const Vec2 cv = at_time(cv_path_, s);
+        const Vec2 res = y - cv;
+        if (blend_s != 1.0) y = cv + blend_s * res;
+        if (slot != nullptr) {
+          const std::size_t at = issued_at(*slot, i, tau);
+          const bool finite = y.allFinite();
+          issued_cv_[at] = finite ? cv : p0;
+          issued_res_[at] = finite && evidence ? res : Vec2(Vec2::Zero());
+        }
       }
       out.at(j, tau) = y.allFinite() ? y : p0;
+    }
+  }
+
+  /// The point of `path` (p_0..p_P on the network grid) at `s` network steps: linear in time
+  /// between grid points, the last step extrapolated beyond P.
+  Vec2 at_time(const std::vector<Vec2>& path, double s) const noexcept {
+    const int P = weights_.pred_steps;
+    if (s >= P) {
+      const Vec2 last = P >= 2 ? Vec2(path[us(P)] - path[us(P - 1)]) : Vec2(path[1] - path[0]);
+      return path[us(P)] + (s - P) * last;
+    }
+    int k = static_cast<int>(std::floor(s + 1e-9));
+    if (k > P - 1) k = P - 1;
+    double f = s - k;
+    if (f < 0.0) f = 0.0;
+    return (1.0 - f) * path[us(k)] + f * path[us(k + 1)];
+  }
+
+  /// Online blend: scores every stored forecast whose target step is now, for the tracks
+  /// observed continuously since it was issued, and accumulates the evidence.
+  void score_issued(const TrackHistory& tracks) noexcept {
+    if (!tracks.has_step()) return;
+    const std::int64_t k = tracks.last_step();
+    if (k == last_scored_step_) return;  // a second call at the same step adds nothing
+    last_scored_step_ = k;
+    for (double& g : blend_g_) g *= config_.blend_forgetting;
+    const int maxp = config_.max_pedestrians;
+    for (int l = 1; l <= config_.horizon; ++l) {
+      const Issued& slot = issued_[slot_of(k - l)];
+      if (slot.step != k - l || slot.count <= 0) continue;
+      const TrackId* ids = issued_ids_.data() + us(slot_index(slot)) * us(maxp);
+      for (int i = 0; i < tracks.size(); ++i) {
+        if (tracks.since(i) > k - l) continue;  // not observed throughout since the issue
+        const TrackId id = tracks.id(i);
+        // Tracks keep their order from step to step: start looking at the same index.
+        int e = -1;
+        for (int c = 0; c < slot.count; ++c) {
+          const int cand = (i + c) % slot.count;
+          if (ids[cand] == id) {
+            e = cand;
+            break;
+          }
+        }
+        if (e < 0) continue;
+        const std::size_t at = issued_at(slot, e, l);
+        const Vec2 err = tracks.position(i, 0) - issued_cv_[at];
+        const Vec2& res = issued_res_[at];
+        if (!err.allFinite() || !res.allFinite() || res.squaredNorm() == 0.0) continue;
+        for (int g = 0; g < kBlendLevels; ++g) {
+          blend_g_[static_cast<std::size_t>(g)] +=
+              (err - (static_cast<double>(g) / (kBlendLevels - 1)) * res).norm();
+        }
+        ++blend_scored_;
+      }
     }
   }
 
@@ -346,6 +484,16 @@ class LearnedPredictor {
   std::vector<int> valid_;            ///< resampled points per track
   std::vector<Eigen::Matrix2d> rot_;  ///< canonical rotation per track
   std::vector<Vec2> path_;            ///< scratch: p_0..p_P of one track
+  std::vector<Vec2> cv_path_;         ///< scratch: its constant-velocity part (online blend)
+  // Online blend (LearnedPredictorConfig::online_blend): H + 1 slots of issued forecasts.
+  std::vector<Issued> issued_;
+  std::vector<TrackId> issued_ids_;  ///< slots x max_pedestrians
+  std::vector<Vec2> issued_cv_;      ///< slots x max_pedestrians x H
+  std::vector<Vec2> issued_res_;     ///< slots x max_pedestrians x H
+  static constexpr int kBlendLevels = 11;
+  std::array<double, kBlendLevels> blend_g_{};
+  long long blend_scored_ = 0;
+  std::int64_t last_scored_step_ = std::numeric_limits<std::int64_t>::min();
 };
 
 static_assert(is_predictor_v<LearnedPredictor>,
