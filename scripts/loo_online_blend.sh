@@ -29,11 +29,13 @@ fde() { "$app" "$@" --json "$dir/out.json" > /dev/null &&
   /usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["scenes"][0]["fde_m"])' \
     "$dir/out.json"; }
 echo "FDE change against constant velocity, leave-one-scene-out, learned / learned-online"
-for scene in eth hotel zara1; do
+# eth_native.txt (the ETH pedestrians on their original time base) with the ETH fold's weights.
+for scene in eth hotel zara1 eth_native; do
+  [ -f "$data/$scene.txt" ] || continue
   cv=$(fde "$data/$scene.txt" --predictor cv)
   line="$scene (cv FDE $(printf %.3f "$cv") m):"
   for s in "${seeds[@]}"; do
-    w="$dir/loo_${scene}_seed$s.txt"
+    w="$dir/loo_${scene%_native}_seed$s.txt"
     a=$(fde "$data/$scene.txt" --predictor learned --weights "$w")
     b=$(fde "$data/$scene.txt" --predictor learned-online --weights "$w")
     line="$line $(/usr/bin/python3 -c "import sys; c,a,b=map(float,sys.argv[1:]);

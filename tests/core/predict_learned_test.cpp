@@ -312,6 +312,41 @@ TEST(LearnedPredictor, OnlineBlendScoresOnlyTracksObservedThroughout) {
   EXPECT_EQ(p.blend_scored(), 1);  // the forecast of k = 6 (a full input) for tau = 1
 }
 
+// A history whose time base restarts (a new episode: a fresh TrackHistory from step 0, the same
+// ids) is not scored against the forecasts of the old one, even where the new episode skips
+// calls and the old forecasts' steps come round again; the evidence gathered so far stays.
+TEST(LearnedPredictor, OnlineBlendForgetsForecastsOfAnEarlierTimeBase) {
+  LearnedPredictorConfig c;
+  c.horizon = 4;
+  c.dt_s = 0.4;
+  c.max_pedestrians = 4;
+  c.online_blend = true;
+  LearnedPredictor p(c, speed_up_network(0.05));
+  const auto walk = [&](double y, int steps, int skip_from, int skip_to) {
+    TrackHistory h(TrackHistoryConfig{8, 4});
+    Forecast out(4, 4);
+    PedestrianObservation o;
+    o.id = 3;
+    for (int k = 0; k < steps; ++k) {
+      o.position = Vec2(0.5 * k, y);
+      h.update(k, {o});
+      if (k >= skip_from && k < skip_to) continue;  // no forecast asked for at these steps
+      out.clear();
+      EXPECT_TRUE(p(h, out));
+    }
+  };
+  walk(0.0, 10, 10, 10);  // steps 0..9: the stored forecasts are those of steps 5..9
+  const long long first = p.blend_scored();
+  EXPECT_GT(first, 0);
+  EXPECT_EQ(p.blend(), 0.0);  // constant speed: the speed-up is pure error
+  // Episode 2 (track 3 again, 50 m away) is asked at steps 0, 1 and 9 only. At step 9 the
+  // stored forecasts of steps 7 and 8 would be the first episode's (its own are of steps 0
+  // and 1, and none of them from a full input).
+  walk(50.0, 10, 2, 9);
+  EXPECT_EQ(p.blend_scored(), first);
+  EXPECT_EQ(p.blend(), 0.0);
+}
+
 TEST(LearnedPredictor, OnlineBlendForgettingIsValidated) {
   LearnedPredictorConfig c;
   c.blend_forgetting = 0.0;

@@ -444,6 +444,12 @@ class LearnedPredictor {
     if (!tracks.has_step()) return;
     const std::int64_t k = tracks.last_step();
     if (k == last_scored_step_) return;  // a second call at the same step adds nothing
+    // A step before the last one: the history's time base restarted (a new episode, a reset
+    // TrackHistory). Forecasts issued on the old time base must not meet tracks of the new one
+    // that reuse their ids; the evidence about the network is kept.
+    if (last_scored_step_ != std::numeric_limits<std::int64_t>::min() && k < last_scored_step_) {
+      for (Issued& slot : issued_) slot = Issued{};
+    }
     last_scored_step_ = k;
     for (double& g : blend_g_) g *= config_.blend_forgetting;
     const int maxp = config_.max_pedestrians;
