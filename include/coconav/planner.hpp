@@ -631,6 +631,7 @@ class CoCoNavPlanner {
 
     // Lines 7-17: verify and select. The contingency library is generated from the current
     // state and the command applied last cycle.
+    library_.set_target(reference.goal);
     if (state_ok) {
       library_.generate(in.state.data(), u_prev_.data());
     } else {

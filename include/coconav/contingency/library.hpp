@@ -202,6 +202,9 @@ struct ContingencyConfig {
   double turn_rate_radps = 0.5;                         ///< |yaw rate| of the turning brakes
   double w_speed = 0.3;   ///< seconds: metres of margin worth one m/s of mean speed
   double w_smooth = 0.1;  ///< metres per unit of normalized squared command change
+  /// Metres of margin worth one metre of progress towards the target (set_target), >= 0; 0:
+  /// the paper's J_sec (experiment).
+  double w_progress = 0.0;
   bool include_hold = true;
   bool include_straight_brake = true;
   bool include_turning_brakes = true;
@@ -453,9 +456,28 @@ class ContingencyLibrary {
         change += d * d;
       }
     }
+    double progress = 0.0;
+    if (config_.w_progress > 0.0 && has_target_) {
+      progress = (z.positions[0] - target_).norm() -
+                 (z.positions[static_cast<std::size_t>(horizon_)] - target_).norm();
+      if (!std::isfinite(progress)) progress = 0.0;
+    }
     return -config_.w_speed * mean_speed +
-           config_.w_smooth * change / static_cast<double>(horizon_);
+           config_.w_smooth * change / static_cast<double>(horizon_) -
+           config_.w_progress * progress;
   }
+
+ public:
+  /// Target of the progress term of J_sec (ContingencyConfig::w_progress) for the next
+  /// generate(); a non-finite target switches the term off.
+  void set_target(const Vec2& t) noexcept {
+    target_ = t;
+    has_target_ = t.allFinite();
+  }
+
+ private:
+  Vec2 target_ = Vec2::Zero();
+  bool has_target_ = false;
 
   Dynamics dyn_;
   ContingencyConfig config_;
