@@ -104,6 +104,9 @@ TEST(ContingencyConfig, ValidateNamesTheField) {
   c = ContingencyConfig{};
   c.w_smooth = -1.0;
   expect_field(c, "ContingencyConfig::w_smooth");
+  c = ContingencyConfig{};
+  c.w_progress = -0.5;
+  expect_field(c, "ContingencyConfig::w_progress");
   try {
     ContingencyLibrary<Unicycle> lib(Unicycle(), ContingencyConfig{}, 0);
     FAIL() << "expected ConfigError";
@@ -242,6 +245,39 @@ TEST(ContingencyLibrary, SecondaryCostNumbers) {
   EXPECT_NEAR(lib.secondary_cost(1), -0.169, 1e-12);
   EXPECT_NEAR(lib.secondary_cost(2), -0.10, 1e-12);
   EXPECT_NEAR(lib.braking_secondary_cost(), -0.10, 1e-12);
+}
+
+// The progress term: with the target 10 m ahead, hold (1 m in 1 s) gains w_progress * 1 m of
+// J_sec over the paper's cost, the straight brake (0.4 m) w_progress * 0.4 m; with the target
+// behind the robot the signs flip; a non-finite target or w_progress = 0 leaves J_sec as it is.
+TEST(ContingencyLibrary, SecondaryCostCountsProgressTowardsTheTarget) {
+  const Unicycle dyn(unicycle_config());
+  ContingencyConfig cfg;
+  cfg.slow_scales = {0.5};
+  cfg.w_progress = 0.5;
+  ContingencyLibrary<Unicycle> lib(dyn, cfg, 5);
+  const double x0[5] = {0.0, 0.0, 0.0, 1.0, 0.0};
+  const double u_prev[2] = {1.0, 0.0};
+  lib.set_target(Vec2(10.0, 0.0));
+  lib.generate(x0, u_prev);
+  ASSERT_EQ(lib.size(), 5);
+  EXPECT_NEAR(lib.secondary_cost(0), -0.3 - 0.5 * 1.0, 1e-12);
+  EXPECT_NEAR(lib.secondary_cost(2), -0.10 - 0.5 * 0.4, 1e-12);
+  lib.set_target(Vec2(-10.0, 0.0));
+  lib.generate(x0, u_prev);
+  EXPECT_NEAR(lib.secondary_cost(0), -0.3 + 0.5 * 1.0, 1e-12);
+  lib.set_target(Vec2(std::nan(""), 0.0));
+  lib.generate(x0, u_prev);
+  EXPECT_NEAR(lib.secondary_cost(0), -0.3, 1e-12);
+  // w_progress = 0: the paper's J_sec bit for bit, target or not.
+  cfg.w_progress = 0.0;
+  ContingencyLibrary<Unicycle> paper(dyn, cfg, 5), plain(dyn, cfg, 5);
+  paper.set_target(Vec2(10.0, 0.0));
+  paper.generate(x0, u_prev);
+  plain.generate(x0, u_prev);
+  for (int i = 0; i < paper.size(); ++i)
+    EXPECT_EQ(paper.secondary_cost(i), plain.secondary_cost(i));
+  EXPECT_NEAR(paper.secondary_cost(1), -0.169, 1e-12);
 }
 
 TEST(ContingencyPolicy, DefaultOffersOnlyHoldForAccelerationModels) {

@@ -191,9 +191,10 @@ struct ContingencyPolicy {
 
 /// Library composition and the secondary cost J_sec.
 ///
-/// J_sec(Z) = -w_speed * vbar(Z) + w_smooth * S(Z), where
+/// J_sec(Z) = -w_speed * vbar(Z) + w_smooth * S(Z) - w_progress * G(Z), where
 ///   vbar(Z) = (1 / (H dt)) sum_{t=1..H} ||p_t - p_{t-1}||        mean path speed, m/s
 ///   S(Z)    = (1 / H) sum_{t=0..H-1} sum_i ((u_{t,i} - u_{t-1,i}) / range_i)^2
+///   G(Z)    = ||p_0 - g|| - ||p_H - g||      progress towards the target g (set_target), m
 /// with u_{-1} = u_prev (the term is dropped when there is no previous command) and range_i =
 /// control_upper(i) - control_lower(i) (1 when that is not finite and positive). J_sec is in
 /// metres, like the margin it is traded against in argmax [m_k(Z) - J_sec(Z)].
@@ -202,8 +203,11 @@ struct ContingencyConfig {
   double turn_rate_radps = 0.5;                         ///< |yaw rate| of the turning brakes
   double w_speed = 0.3;   ///< seconds: metres of margin worth one m/s of mean speed
   double w_smooth = 0.1;  ///< metres per unit of normalized squared command change
-  /// Metres of margin worth one metre of progress towards the target (set_target), >= 0; 0:
-  /// the paper's J_sec (experiment).
+  /// Metres of margin worth one metre of progress towards the target (set_target; in the
+  /// planner the relaxed planner's reference goal, i.e. the route guidance waypoint), >= 0.
+  /// 0 (default): the paper's J_sec. With it, a library member that keeps approaching the goal
+  /// outranks one that runs along with a crowd (docs/results.md, "Goal progress in the
+  /// contingency ranking").
   double w_progress = 0.0;
   bool include_hold = true;
   bool include_straight_brake = true;
@@ -227,6 +231,8 @@ struct ContingencyConfig {
     detail::require(std::isfinite(w_speed) && w_speed >= 0.0, "ContingencyConfig::w_speed",
                     "must be finite and >= 0");
     detail::require(std::isfinite(w_smooth) && w_smooth >= 0.0, "ContingencyConfig::w_smooth",
+                    "must be finite and >= 0");
+    detail::require(std::isfinite(w_progress) && w_progress >= 0.0, "ContingencyConfig::w_progress",
                     "must be finite and >= 0");
     detail::require(std::isfinite(evasive_turn_rate_radps) && evasive_turn_rate_radps >= 0.0,
                     "ContingencyConfig::evasive_turn_rate_radps", "must be finite and >= 0");

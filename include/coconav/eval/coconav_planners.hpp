@@ -360,7 +360,7 @@ inline const std::vector<PlannerOverrideKey>& planner_override_keys() {
        [](PlannerConfig& c, double v) { c.contingency.include_evasive = v != 0.0; }},
       {"contingency.side_step_speed_mps", false, "least speed of the evasive side-steps, m/s",
        [](PlannerConfig& c, double v) { c.contingency.side_step_speed_mps = v; }},
-      {"contingency.w_progress", false, "J_sec: metres of margin per metre of progress (exp.)",
+      {"contingency.w_progress", false, "J_sec: metres of margin per metre of goal progress",
        [](PlannerConfig& c, double v) { c.contingency.w_progress = v; }},
       {"desired_speed_mps", false,
        "cruise speed of the MPC reference, m/s (set on the adapter, not in PlannerConfig)",
