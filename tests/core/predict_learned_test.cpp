@@ -199,6 +199,16 @@ LearnedWeights speed_up_network(double gain) {
   return w;
 }
 
+// The configuration of the online-blend tests: the network's own 0.4 s step.
+LearnedPredictorConfig online_config(int horizon, int max_pedestrians) {
+  LearnedPredictorConfig c;
+  c.horizon = horizon;
+  c.dt_s = 0.4;
+  c.max_pedestrians = max_pedestrians;
+  c.online_blend = true;
+  return c;
+}
+
 // Walks `walkers` pedestrians for `steps` steps of dt with per-step displacement
 // v_k = v0 + k accel (along x, rows 1 m apart), feeding each frame to the predictor, and
 // returns the blend after the last call.
@@ -241,11 +251,7 @@ TEST(LearnedPredictor, OnlineBlendStartsFromTheNetwork) {
 // the forecast becomes constant velocity. Accelerating walkers: the speed-up is right (it
 // even falls short), and the blend stays 1.
 TEST(LearnedPredictor, OnlineBlendFollowsTheNetworksMatureErrors) {
-  LearnedPredictorConfig c;
-  c.horizon = 12;
-  c.dt_s = 0.4;
-  c.max_pedestrians = 8;
-  c.online_blend = true;
+  const LearnedPredictorConfig c = online_config(12, 8);
   {
     LearnedPredictor p(c, speed_up_network(0.05));
     EXPECT_EQ(blend_after(p, 40, c.dt_s, 0.5, 0.0), 0.0);
@@ -278,11 +284,7 @@ TEST(LearnedPredictor, OnlineBlendFollowsTheNetworksMatureErrors) {
 // The blend scores a forecast only when its target has been observed: a track that vanishes
 // and comes back is a new segment, and nothing issued before the gap is scored against it.
 TEST(LearnedPredictor, OnlineBlendScoresOnlyTracksObservedThroughout) {
-  LearnedPredictorConfig c;
-  c.horizon = 4;
-  c.dt_s = 0.4;
-  c.max_pedestrians = 4;
-  c.online_blend = true;
+  const LearnedPredictorConfig c = online_config(4, 4);
   LearnedPredictor p(c, speed_up_network(0.05));
   TrackHistory h(TrackHistoryConfig{8, 4});
   Forecast out(4, 4);
@@ -316,11 +318,7 @@ TEST(LearnedPredictor, OnlineBlendScoresOnlyTracksObservedThroughout) {
 // ids) is not scored against the forecasts of the old one, even where the new episode skips
 // calls and the old forecasts' steps come round again; the evidence gathered so far stays.
 TEST(LearnedPredictor, OnlineBlendForgetsForecastsOfAnEarlierTimeBase) {
-  LearnedPredictorConfig c;
-  c.horizon = 4;
-  c.dt_s = 0.4;
-  c.max_pedestrians = 4;
-  c.online_blend = true;
+  const LearnedPredictorConfig c = online_config(4, 4);
   LearnedPredictor p(c, speed_up_network(0.05));
   const auto walk = [&](double y, int steps, int skip_from, int skip_to) {
     TrackHistory h(TrackHistoryConfig{8, 4});
