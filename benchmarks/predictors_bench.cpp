@@ -25,23 +25,32 @@ constexpr int kHistory = 8;
 constexpr int kHorizon = 12;
 constexpr int kCapacity = 64;
 
-coconav::TrackHistory crowd(int n) {
-  coconav::TrackHistory h(coconav::TrackHistoryConfig{kHistory, kCapacity});
+/// n walkers at random positions and headings, 1.0-1.6 m/s (seeded): ids 1..n, the frame of
+/// their start positions and their velocities.
+struct Walkers {
+  std::vector<coconav::PedestrianObservation> frame;
+  std::vector<coconav::Vec2> vel;
+};
+Walkers walkers(int n) {
   std::mt19937 rng(12);
   std::uniform_real_distribution<double> pos(-5.0, 5.0), angle(-M_PI, M_PI), speed(1.0, 1.6);
-  std::vector<coconav::PedestrianObservation> frame(static_cast<std::size_t>(n));
-  std::vector<coconav::Vec2> vel(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    auto& o = frame[static_cast<std::size_t>(i)];
-    o.id = i + 1;
-    o.position = coconav::Vec2(pos(rng), pos(rng));
+  Walkers w{std::vector<coconav::PedestrianObservation>(static_cast<std::size_t>(n)),
+            std::vector<coconav::Vec2>(static_cast<std::size_t>(n))};
+  for (std::size_t i = 0; i < w.frame.size(); ++i) {
+    w.frame[i].id = static_cast<coconav::TrackId>(i + 1);
+    w.frame[i].position = coconav::Vec2(pos(rng), pos(rng));
     const double a = angle(rng);
-    vel[static_cast<std::size_t>(i)] = speed(rng) * coconav::Vec2(std::cos(a), std::sin(a));
+    w.vel[i] = speed(rng) * coconav::Vec2(std::cos(a), std::sin(a));
   }
+  return w;
+}
+
+coconav::TrackHistory crowd(int n) {
+  coconav::TrackHistory h(coconav::TrackHistoryConfig{kHistory, kCapacity});
+  Walkers w = walkers(n);
   for (int k = 0; k < kHistory; ++k) {
-    for (int i = 0; i < n; ++i)
-      frame[static_cast<std::size_t>(i)].position += kDt * vel[static_cast<std::size_t>(i)];
-    h.update(k, frame);
+    for (std::size_t i = 0; i < w.frame.size(); ++i) w.frame[i].position += kDt * w.vel[i];
+    h.update(k, w.frame);
   }
   return h;
 }
@@ -113,16 +122,11 @@ void BM_PredictLearnedOnline(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   coconav::TrackHistory tracks(coconav::TrackHistoryConfig{kHistory, kCapacity});
   coconav::Forecast out(kHorizon, kCapacity);
-  std::mt19937 rng(12);
-  std::uniform_real_distribution<double> pos(-5.0, 5.0), angle(-M_PI, M_PI), speed(1.0, 1.6);
-  std::vector<coconav::PedestrianObservation> frame(static_cast<std::size_t>(n));
-  std::vector<coconav::Vec2> start(static_cast<std::size_t>(n)), vel(start.size());
-  for (std::size_t i = 0; i < start.size(); ++i) {
-    frame[i].id = static_cast<coconav::TrackId>(i + 1);
-    start[i] = coconav::Vec2(pos(rng), pos(rng));
-    const double a = angle(rng);
-    vel[i] = speed(rng) * coconav::Vec2(std::cos(a), std::sin(a));
-  }
+  Walkers w = walkers(n);
+  std::vector<coconav::Vec2> start(w.frame.size());
+  for (std::size_t i = 0; i < start.size(); ++i) start[i] = w.frame[i].position;
+  std::vector<coconav::PedestrianObservation>& frame = w.frame;
+  const std::vector<coconav::Vec2>& vel = w.vel;
   std::int64_t k = 0;
   const auto observe = [&]() {
     // A slow sideways drift, so that constant velocity is not exact and the blend has errors.
