@@ -46,7 +46,7 @@ levers=(
   "one restart of the MPC|coconav|nominal_restarts=1|"
   "MPC radius cap 1 m (default 5 m)|coconav|mpc.q_cap_m=1|"
   "MPC radius growth cap 0.25 m/s|coconav|mpc.q_cap_rate_mps=0.25|"
-  "goal progress in the contingency ranking (w 1)|coconav|contingency.w_progress=1|"
+  "no goal progress in the contingency ranking (w 0)|coconav|contingency.w_progress=0|"
   "cruise 0.6 m/s|coconav|desired_speed_mps=0.6|"
   "continuous deployment|coconav||--continuous"
 )

@@ -74,10 +74,13 @@ inline CertifierConfig composition_certifier_defaults() noexcept {
   c.obstacle_recovery = true;
   return c;
 }
-/// ContingencyConfig of the `coconav` composition: the paper's library plus the evasive members.
+/// ContingencyConfig of the `coconav` composition: the paper's library plus the evasive members,
+/// ranked with goal progress (w_progress = 1 m of margin per metre towards the route guidance
+/// waypoint; docs/results.md, "Goal progress in the contingency ranking").
 inline ContingencyConfig composition_contingency_defaults() {
   ContingencyConfig c;
   c.include_evasive = true;
+  c.w_progress = 1.0;
   return c;
 }
 /// SoftMpcConfig of the `coconav` composition: the MPC's own defaults (radii capped at 5 m in
@@ -140,9 +143,9 @@ enum class CalibrationFeedback {
 /// The defaults are the `coconav` composition (docs/guarantees.md, docs/results.md): max joint
 /// score, feedback against q^eff, CPI with the scale-relative integrator gain, pedestrians
 /// certified over H_c = 3 steps with the braking continuation (preferred, held to the horizon),
-/// evasive contingencies, the least-violating fallback, obstacle recovery in the certifier, an
-/// MPC margin target of d_safe + 0.5 m with a 1 s closing-speed margin, and no restart of the
-/// relaxed planner.
+/// evasive contingencies ranked with goal progress, the least-violating fallback, obstacle
+/// recovery in the certifier, an MPC margin target of d_safe + 0.5 m with a 1 s closing-speed
+/// margin, route guidance of the MPC's reference, and no restart of the relaxed planner.
 /// `paper_planner_config()` returns the paper's Algorithm 1 (`coconav-paper`).
 struct PlannerConfig {
   int horizon = 12;          ///< H, planning/forecast/calibration steps

@@ -72,6 +72,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_TRUE(c.certifier.obstacle_recovery);
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
   EXPECT_TRUE(c.contingency.include_evasive);
+  EXPECT_EQ(c.contingency.w_progress, 1.0);  // goal progress in the library's ranking
   EXPECT_EQ(c.nominal_restarts, 0);
   EXPECT_TRUE(std::isinf(c.mpc.radius_weight_scale_m));  // shaped penalty measured, not adopted
   EXPECT_EQ(c.mpc.closing_margin_s, 1.0);                // the clearance set
@@ -96,6 +97,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_FALSE(p.certifier.obstacle_recovery);
   EXPECT_EQ(p.filter.fallback, FallbackRule::kBrake);
   EXPECT_FALSE(p.contingency.include_evasive);
+  EXPECT_EQ(p.contingency.w_progress, 0.0);  // the paper's J_sec
   EXPECT_EQ(p.nominal_restarts, 0);
   EXPECT_EQ(p.mpc.q_cap_m, SoftMpcConfig{}.q_cap_m);
   // The paper's objective: every step weighs the same, no closing-speed margin.

@@ -205,9 +205,9 @@ struct ContingencyConfig {
   double w_smooth = 0.1;  ///< metres per unit of normalized squared command change
   /// Metres of margin worth one metre of progress towards the target (set_target; in the
   /// planner the relaxed planner's reference goal, i.e. the route guidance waypoint), >= 0.
-  /// 0 (default): the paper's J_sec. With it, a library member that keeps approaching the goal
-  /// outranks one that runs along with a crowd (docs/results.md, "Goal progress in the
-  /// contingency ranking").
+  /// 0 (default here): the paper's J_sec. With it, a library member that keeps approaching the
+  /// goal outranks one that runs along with a crowd (docs/results.md, "Goal progress in the
+  /// contingency ranking"). 1 in PlannerConfig's defaults (the `coconav` composition).
   double w_progress = 0.0;
   bool include_hold = true;
   bool include_straight_brake = true;
