@@ -100,11 +100,13 @@ void BM_PredictHelbingMolnar(benchmark::State& state) {
   run(state, p);
 }
 
+// The network alone (LearnedPredictorConfig::online_blend off; the default is on, below).
 void BM_PredictLearned(benchmark::State& state) {
   coconav::LearnedPredictorConfig c;
   c.horizon = kHorizon;
   c.dt_s = kDt;
   c.max_pedestrians = kCapacity;
+  c.online_blend = false;
   coconav::LearnedPredictor p(c, weights_path());
   run(state, p);
 }

@@ -6,7 +6,7 @@
 /// the last observed frame (as a tracker would), and forecasts PRED steps.
 ///
 ///   coconav_predict_eval SCENE... --predictor
-///   {cv,social-force,helbing-molnar,learned,learned-online}
+///   {cv,social-force,helbing-molnar,learned,learned-network}
 ///       [--obs 8] [--pred 12] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...
 ///
 /// --sf sets a SocialForceConfig field by its member name (for example
@@ -32,7 +32,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: coconav_predict_eval SCENE... --predictor "
-    "{cv,social-force,helbing-molnar,learned,learned-online} "
+    "{cv,social-force,helbing-molnar,learned,learned-network} "
     "[--obs N] [--pred N] [--json FILE] [--weights FILE] [--sf NAME=VALUE]...";
 
 [[noreturn]] void fail(const std::string& why) {
@@ -172,15 +172,15 @@ int main(int argc, char** argv) {
   }
   if (scenes.empty()) fail(std::string("missing SCENE (") + kUsage + ")");
   if (predictor_name.empty())
-    fail("missing --predictor {cv,social-force,helbing-molnar,learned,learned-online}");
+    fail("missing --predictor {cv,social-force,helbing-molnar,learned,learned-network}");
   if (!coconav::cli::known_predictor(predictor_name))
-    fail("--predictor must be cv, social-force, helbing-molnar, learned or learned-online, got '" +
+    fail("--predictor must be cv, social-force, helbing-molnar, learned or learned-network, got '" +
          predictor_name + "'");
 
   constexpr int kMaxTracks = 128;
   constexpr double kStepS = 0.4;  // the benchmark's annotation step
   // One predictor per scene: each scene is a deployment of its own (the online blend of
-  // `learned-online` starts afresh; the other predictors keep no state between calls).
+  // `learned` starts afresh; the other predictors keep no state between calls).
   const auto make = [&]() {
     std::unique_ptr<coconav::cli::AnyPredictor> p;
     try {

@@ -2,7 +2,7 @@
 /// @file
 /// Per-horizon coverage of the conformal calibrators on a recorded ETH/UCY scene, with the
 /// constant-velocity predictor (L = 8, H = 12), run causally over the whole scene.
-/// --predictor {cv,social-force,helbing-molnar,learned,learned-online} replays another predictor's
+/// --predictor {cv,social-force,helbing-molnar,learned,learned-network} replays another predictor's
 /// errors instead (cv is then constant velocity from the newest displacement, as in
 /// coconav_predict_eval; the learned weights come from --weights, default
 /// data/predictors/learned_mlp.txt).
@@ -30,7 +30,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: coconav_replay_calibration SCENE_FILE [--method {cpi,pcontrol,aci}] [--alpha A] "
     "[--score {stacked,max}] [--json FILE] [--frame-step N] [--lr X] [--csat X] [--ki X] "
-    "[--window N] [--predictor {cv,social-force,helbing-molnar,learned,learned-online}] [--weights "
+    "[--window N] [--predictor {cv,social-force,helbing-molnar,learned,learned-network}] "
+    "[--weights "
     "FILE]";
 
 constexpr const char* kExitStatus =
@@ -111,7 +112,7 @@ int main(int argc, char** argv) {
       predictor_name = value();
       if (!coconav::cli::known_predictor(predictor_name))
         fail(
-            "--predictor must be cv, social-force, helbing-molnar, learned or learned-online, got "
+            "--predictor must be cv, social-force, helbing-molnar, learned or learned-network, got "
             "'" +
             predictor_name + "'");
     } else if (a == "--weights") {

@@ -78,10 +78,10 @@ class PredictorModel final : public AnyPredictor {
   P p_;
 };
 
-/// True when `name` is one of cv, social-force, helbing-molnar, learned, learned-online.
+/// True when `name` is one of cv, social-force, helbing-molnar, learned, learned-network.
 inline bool known_predictor(const std::string& name) {
   return name == "cv" || name == "social-force" || name == "helbing-molnar" || name == "learned" ||
-         name == "learned-online";
+         name == "learned-network";
 }
 
 /// Builds the predictor `name` for histories of `history_length` points at step `dt_s`,
@@ -114,9 +114,9 @@ inline std::unique_ptr<AnyPredictor> make_predictor(const std::string& name, int
     c.max_pedestrians = max_tracks;
     return std::make_unique<PredictorModel<HelbingMolnarPredictor>>(HelbingMolnarPredictor(c));
   }
-  if (name == "learned" || name == "learned-online") {
-    LearnedPredictorConfig c;
-    c.online_blend = name == "learned-online";
+  if (name == "learned" || name == "learned-network") {
+    LearnedPredictorConfig c;            // `learned`: the defaults, online blend on
+    c.online_blend = name == "learned";  // `learned-network`: the trained network alone
     c.horizon = horizon;
     c.dt_s = dt_s;
     c.max_pedestrians = max_tracks;

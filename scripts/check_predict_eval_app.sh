@@ -7,8 +7,9 @@
 #             (docs/prediction.md): eth 364 windows 1.08/2.28 m, hotel 1197 0.32/0.61, zara1
 #             2356 0.43/0.95 (ADE/FDE, two decimals); the social-force predictor's FDE is not
 #             above constant velocity's on any scene and the shipped learned weights' FDE is at
-#             least 10% below it on eth and hotel; the online blend (learned-online) is
-#             within 0.5% of constant velocity and 1% of the network alone on every scene;
+#             least 10% below it on eth and hotel; with its online blend (`learned`, the
+#             default) it is within 0.5% of constant velocity and 1% of the network alone
+#             (`learned-network`) on every scene;
 #             the JSON has one entry per scene.
 #             Skipped (exit 77) when the ETH/UCY folder is absent.
 # Usage: scripts/check_predict_eval_app.sh path/to/coconav_predict_eval usage|protocol [DATA_DIR]
@@ -67,7 +68,7 @@ case "$mode" in
       exit 77
     fi
     scenes=("$data/eth.txt" "$data/hotel.txt" "$data/zara1.txt")
-    for p in cv social-force learned learned-online; do
+    for p in cv social-force learned learned-network; do
       "$app" "${scenes[@]}" --predictor "$p" --json "$tmp/$p.json" > "$tmp/$p.out"
       cat "$tmp/$p.out"
     done
@@ -89,26 +90,26 @@ case "$mode" in
         echo "FAIL social-force FDE $sf_fde > cv $cv_fde"; fail=1
       fi
       # The online blend (shipped weights) stays within 0.5 % of constant velocity (the
-      # network alone is 1.0 % worse on ZARA1) and within 1 % of the network alone (constant
-      # velocity is 19-33 % worse on ETH and HOTEL): it follows whichever is better.
-      o_fde=$(row learned-online "$i" | awk '{print $4}')
-      n_fde=$(row learned "$i" | awk '{print $4}')
+      # network alone is 0.8 % worse on ZARA1) and within 1 % of the network alone (constant
+      # velocity is 15-30 % worse on ETH and HOTEL): it follows whichever is better.
+      o_fde=$(row learned "$i" | awk '{print $4}')
+      n_fde=$(row learned-network "$i" | awk '{print $4}')
       if awk -v o="$o_fde" -v c="$cv_fde" -v n="$n_fde" \
         'BEGIN{exit !(o <= 1.005 * c && o <= 1.01 * n)}'; then
-        echo "ok   learned-online FDE $o_fde: cv $cv_fde, learned $n_fde"
+        echo "ok   learned FDE $o_fde: cv $cv_fde, learned-network $n_fde"
       else
-        echo "FAIL learned-online FDE $o_fde: cv $cv_fde, learned $n_fde"; fail=1
+        echo "FAIL learned FDE $o_fde: cv $cv_fde, learned-network $n_fde"; fail=1
       fi
       if [ "$i" -le 2 ]; then
-        l_fde=$(row learned "$i" | awk '{print $4}')
+        l_fde=$(row learned-network "$i" | awk '{print $4}')
         if awk -v a="$l_fde" -v b="$cv_fde" 'BEGIN{exit !(a <= 0.9 * b)}'; then
-          echo "ok   learned FDE $l_fde <= 0.9 * cv $cv_fde"
+          echo "ok   learned-network FDE $l_fde <= 0.9 * cv $cv_fde"
         else
-          echo "FAIL learned FDE $l_fde > 0.9 * cv $cv_fde"; fail=1
+          echo "FAIL learned-network FDE $l_fde > 0.9 * cv $cv_fde"; fail=1
         fi
       fi
     done
-    for p in cv social-force learned learned-online; do
+    for p in cv social-force learned learned-network; do
       n=$(grep -o '"windows":' "$tmp/$p.json" | wc -l)
       if [ "$n" != 3 ] || ! grep -q "^{\"predictor\":\"$p\"" "$tmp/$p.json"; then
         echo "FAIL $p.json: $(cat "$tmp/$p.json")"; fail=1

@@ -28,7 +28,7 @@ done
 fde() { "$app" "$@" --json "$dir/out.json" > /dev/null &&
   /usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["scenes"][0]["fde_m"])' \
     "$dir/out.json"; }
-echo "FDE change against constant velocity, leave-one-scene-out, learned / learned-online"
+echo "FDE change against constant velocity, leave-one-scene-out, learned-network / learned"
 # eth_native.txt (the ETH pedestrians on their original time base) with the ETH fold's weights.
 for scene in eth hotel zara1 eth_native; do
   [ -f "$data/$scene.txt" ] || continue
@@ -36,8 +36,8 @@ for scene in eth hotel zara1 eth_native; do
   line="$scene (cv FDE $(printf %.3f "$cv") m):"
   for s in "${seeds[@]}"; do
     w="$dir/loo_${scene%_native}_seed$s.txt"
-    a=$(fde "$data/$scene.txt" --predictor learned --weights "$w")
-    b=$(fde "$data/$scene.txt" --predictor learned-online --weights "$w")
+    a=$(fde "$data/$scene.txt" --predictor learned-network --weights "$w")
+    b=$(fde "$data/$scene.txt" --predictor learned --weights "$w")
     line="$line $(/usr/bin/python3 -c "import sys; c,a,b=map(float,sys.argv[1:]);
 print('%+.2f/%+.2f%%' % (100*(a/c-1), 100*(b/c-1)))" "$cv" "$a" "$b")"
   done

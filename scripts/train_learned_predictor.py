@@ -8,13 +8,15 @@ The model (identical to include/coconav/predict/learned.hpp), with K = NET_OBS (
   * displacements d_m = p_{-m+1} - p_{-m}, m = 1..K-1 (d_1 the newest); missing ones (m >= n)
     repeat the oldest available one, and a mask bit says which were missing;
   * a canonical frame: rotation R that maps d_1 onto +x (identity when |d_1| < 1e-4 m);
-  * input x = [R d_1 .. R d_{K-1}] * feature_scale followed by the K-1 mask bits;
-  * an MLP (ReLU hidden layers) outputs residuals r_t (t = 1..12, metres, canonical frame) over
-    constant velocity: p_t = p_0 + t d_1 + R^T r_t;
+  * speed normalisation: sc = max(|d_1|, SPEED_NORM_M); input x = [R d_1 .. R d_{K-1}] / sc
+    followed by the K-1 mask bits (SPEED_NORM_M = 0: x = [R d_1 ..] * feature_scale, sc = 1);
+  * an MLP (ReLU hidden layers) outputs residuals r_t (t = 1..12, canonical frame, in units of
+    sc) over constant velocity: p_t = p_0 + t d_1 + sc R^T r_t;
   * n == 1: no velocity is known and the pedestrian is predicted to stand still (no network).
 The loss is the mean displacement error plus half the final one plus RESIDUAL_PENALTY times the
 mean residual norm: the network leaves constant velocity only where that pays on the training
-scenes. Choices (NET_OBS, the penalty, the augmentations) and the leave-one-scene-out table
+scenes; its terms are in metres (the residual error times sc). Choices (NET_OBS, the speed
+normalisation, the penalty, the augmentations) and the leave-one-scene-out table
 that led to them are in docs/prediction.md.
 
 Usage (each writes nothing outside its arguments):
@@ -47,6 +49,11 @@ PRED = 12
 STEP_S = 0.4
 FEATURE_SCALE = 2.0  # displacements of ~0.5 m per 0.4 s step become ~1
 MIN_HEADING_M = 1e-4
+# Speed normalisation floor, metres per 0.4 s step (0.25 m/s): the network reads a track's
+# displacements divided by max(|d_1|, SPEED_NORM_M) and its residuals are scaled back by the
+# same factor, so that a scene whose walkers are faster or slower than the training scenes'
+# (ETH's benchmark file runs 5/3 faster than real time) is the same input shape. 0 turns it off.
+SPEED_NORM_M = 0.1
 HIDDEN = [32, 32]
 SYNTHETIC = 0  # synthetic walker windows added to the training set (see synthetic_windows)
 SYNTHETIC_TURN_RADPS = 0.1  # standard deviation of the synthetic walkers' turn rate
@@ -114,7 +121,7 @@ def neighbour_rows(frames, pid, prev, last):
 def features(obs, n_valid, near=None):
     """obs: (N, 8, 2) positions p_{-7}..p_0 (only the last n_valid meaningful); near: the
     neighbour rows of load_windows, or None. Returns x (N, input_size()), rotation R (N, 2, 2),
-    p0 (N, 2), d1 (N, 2). float64 numpy."""
+    p0 (N, 2), d1 (N, 2), the residual scale sc (N,). float64 numpy."""
     obs = obs[:, -NET_OBS:, :]
     n_valid = np.minimum(n_valid, NET_OBS)
     N = obs.shape[0]
@@ -133,7 +140,12 @@ def features(obs, n_valid, near=None):
     s = np.where(norm >= MIN_HEADING_M, d1[:, 1] / np.maximum(norm, 1e-300), 0.0)
     R = np.stack([np.stack([c, s], 1), np.stack([-s, c], 1)], 1)  # rows: R = [[c, s], [-s, c]]
     dr = np.einsum("nij,nmj->nmi", R, d)
-    x = np.concatenate([dr.reshape(N, -1) * FEATURE_SCALE, mask], 1)
+    if SPEED_NORM_M > 0.0:
+        sc = np.maximum(norm, SPEED_NORM_M)
+        x = np.concatenate([(dr / sc[:, None, None]).reshape(N, -1), mask], 1)
+    else:
+        sc = np.ones(N)
+        x = np.concatenate([dr.reshape(N, -1) * FEATURE_SCALE, mask], 1)
     if NEIGHBOURS > 0:
         present = near[:, :, 4:5]
         rel = np.einsum("nij,nmj->nmi", R, near[:, :, 0:2]) * present
@@ -143,7 +155,7 @@ def features(obs, n_valid, near=None):
         nb = np.concatenate([rel * NEIGHBOUR_POS_SCALE, vel * FEATURE_SCALE, present,
                              dist * NEIGHBOUR_POS_SCALE], 2)
         x = np.concatenate([x, nb.reshape(N, -1)], 1)
-    return x, R, obs[:, -1, :].copy(), d1
+    return x, R, obs[:, -1, :].copy(), d1, sc
 
 
 def input_size():
@@ -152,11 +164,12 @@ def input_size():
 
 def predict_positions(model, obs, n_valid, near=None):
     """World-frame predictions (N, 12, 2) float64, the same arithmetic as the C++ header."""
-    x, R, p0, d1 = features(obs, n_valid, near)
+    x, R, p0, d1, sc = features(obs, n_valid, near)
     with torch.no_grad():
         r = model(torch.tensor(x, dtype=torch.float32)).double().numpy().reshape(-1, PRED, 2)
     t = np.arange(1, PRED + 1)[None, :, None]
-    out = p0[:, None, :] + t * d1[:, None, :] + np.einsum("nji,ntj->nti", R, r)
+    out = (p0[:, None, :] + t * d1[:, None, :] +
+           sc[:, None, None] * np.einsum("nji,ntj->nti", R, r))
     still = n_valid <= 1
     out[still] = p0[still][:, None, :]
     return out
@@ -287,19 +300,20 @@ def train(windows, seed, epochs, log=None, near=None):
             n_valid = np.full(len(w), OBS)
             short = rng.uniform(size=len(w)) < 0.3
             n_valid[short] = rng.integers(2, OBS, size=int(short.sum()))
-            x, R, p0, d1 = features(w[:, :OBS], n_valid,
+            x, R, p0, d1, sc = features(w[:, :OBS], n_valid,
                                     None if near is None else data_near[perm[b:b + batch]])
             fut = w[:, OBS:]
             # target residual in the canonical frame
             cv = p0[:, None, :] + np.arange(1, PRED + 1)[None, :, None] * d1[:, None, :]
-            target = np.einsum("nij,ntj->nti", R, fut - cv)
+            target = np.einsum("nij,ntj->nti", R, fut - cv) / sc[:, None, None]
             xt = torch.tensor(x, dtype=torch.float32)
             yt = torch.tensor(target, dtype=torch.float32)
+            st = torch.tensor(sc, dtype=torch.float32)[:, None]  # back to metres
             r = model(xt).reshape(-1, PRED, 2)
-            err = torch.linalg.norm(r - yt, dim=2)
+            err = torch.linalg.norm(r - yt, dim=2) * st
             loss = err.mean() + 0.5 * err[:, -1].mean()
             if RESIDUAL_PENALTY > 0.0:  # deviate from constant velocity only when it pays
-                loss = loss + RESIDUAL_PENALTY * torch.linalg.norm(r, dim=2).mean()
+                loss = loss + RESIDUAL_PENALTY * (torch.linalg.norm(r, dim=2) * st).mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -329,6 +343,8 @@ def write_weights(model, path, meta):
             f.write("# %s: %s\n" % (k, v))
         f.write("obs_steps %d\npred_steps %d\nstep_s %.17g\nfeature_scale %.17g\n"
                 "min_heading_m %.17g\n" % (NET_OBS, PRED, STEP_S, FEATURE_SCALE, MIN_HEADING_M))
+        if SPEED_NORM_M > 0.0:
+            f.write("speed_norm_m %.17g\n" % SPEED_NORM_M)
         f.write("layers %d\n" % len(layers))
         for i, layer in enumerate(layers):
             w = layer.weight.detach().numpy().astype(np.float32)

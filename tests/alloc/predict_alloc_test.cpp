@@ -158,6 +158,7 @@ int main() {
     coconav::LearnedPredictorConfig lc;
     lc.dt_s = dt;
     lc.max_pedestrians = kCapacity;
+    lc.online_blend = false;  // the network alone
     coconav::LearnedPredictor learned(lc, weights);
     report(dt < 0.3 ? "learned, dt 0.2" : "learned, dt 0.4", measure(learned, dt, L));
     lc.online_blend = true;

@@ -42,6 +42,7 @@ TEST(LearnedPredictor, MatchesTrainingFrameworkOnReferenceInputs) {
   LearnedPredictorConfig c;
   c.horizon = 12;
   c.dt_s = 0.4;
+  c.online_blend = false;  // the network as trained
   LearnedPredictor p(c, kWeights);
   std::ifstream in(kReference);
   ASSERT_TRUE(in) << kReference;
@@ -171,6 +172,26 @@ TEST(LearnedPredictor, BadWeightFilesAreConfigErrors) {
   const auto row = nan.find('\n', layer + 1) + 1;
   nan.replace(row, 1, "nan ");
   expect_config_error(nan, "finite number");
+  // The optional speed normalisation key: a negative floor or an unknown key is an error.
+  std::string norm = good;
+  const auto layers_at = norm.find("\nlayers ");
+  ASSERT_NE(layers_at, std::string::npos);
+  const auto sn_at = norm.find("speed_norm_m ");
+  if (sn_at != std::string::npos) norm.erase(sn_at, norm.find('\n', sn_at) - sn_at + 1);
+  {
+    std::istringstream in(norm);  // without the key: no normalisation
+    EXPECT_EQ(detail::parse_learned_weights(in, "good").speed_norm_m, 0.0);
+  }
+  std::string negative = norm;
+  negative.insert(negative.find("\nlayers ") + 1, "speed_norm_m -0.1\n");
+  expect_config_error(negative, "speed_norm_m must be non-negative");
+  std::string unknown = norm;
+  unknown.insert(unknown.find("\nlayers ") + 1, "speed_floor 0.1\n");
+  expect_config_error(unknown, "expected 'layers'");
+  {
+    std::istringstream in(good);  // the shipped weights normalise at 0.1 m per step
+    EXPECT_EQ(detail::parse_learned_weights(in, "good").speed_norm_m, 0.1);
+  }
   try {
     LearnedPredictor missing(LearnedPredictorConfig{}, "/nonexistent/weights.txt");
     ADD_FAILURE();
@@ -197,6 +218,47 @@ LearnedWeights speed_up_network(double gain) {
   for (int t = 1; t <= 12; ++t) layer.bias(2 * (t - 1)) = t * gain;
   w.layers.push_back(layer);
   return w;
+}
+
+// Speed normalisation: with speed_norm_m = V the network reads displacements divided by
+// sc = max(|d_1|, V) and its residual is multiplied by sc. A network whose output is a constant
+// residual b therefore moves a walker twice as fast twice as far off constant velocity, and a
+// walker slower than V by V b; its input is the same for both speeds (scale invariance).
+TEST(LearnedPredictor, SpeedNormalisationScalesTheResidualWithTheSpeed) {
+  LearnedWeights w = speed_up_network(0.05);
+  w.speed_norm_m = 0.1;
+  // The input must not matter for this check, but must be scale-free: a first layer that reads
+  // the newest displacement's length would see 1 for both walkers.
+  w.layers.front().weight(0, 0) = 0.3;
+  LearnedPredictorConfig c;
+  c.horizon = 12;
+  c.dt_s = 0.4;
+  c.online_blend = false;
+  LearnedPredictor p(c, w);
+  const auto residual_at_12 = [&](double step_m) {
+    std::vector<Vec2> pts;
+    for (int k = 0; k < 4; ++k) pts.emplace_back(step_m * k, 0.0);
+    Forecast out(12, 4);
+    EXPECT_TRUE(p(history_of(pts, 8), out));
+    return out.at(0, 12).x() - (pts.back().x() + 12 * step_m);  // minus constant velocity
+  };
+  const double slow = residual_at_12(0.4), fast = residual_at_12(0.8), still = residual_at_12(0.02);
+  EXPECT_GT(slow, 0.0);
+  EXPECT_NEAR(fast, 2.0 * slow, 1e-12);
+  EXPECT_NEAR(still, 0.1 / 0.4 * slow, 1e-12);  // below the floor: sc = 0.1 m
+  // Without normalisation the residual does not depend on the speed (the bias is in metres).
+  w.speed_norm_m = 0.0;
+  w.layers.front().weight(0, 0) = 0.0;
+  LearnedPredictor q(c, w);
+  std::vector<Vec2> a, b;
+  for (int k = 0; k < 4; ++k) {
+    a.emplace_back(0.4 * k, 0.0);
+    b.emplace_back(0.8 * k, 0.0);
+  }
+  Forecast fa(12, 4), fb(12, 4);
+  ASSERT_TRUE(q(history_of(a, 8), fa));
+  ASSERT_TRUE(q(history_of(b, 8), fb));
+  EXPECT_NEAR(fa.at(0, 12).x() - 1.2 - 4.8, fb.at(0, 12).x() - 2.4 - 9.6, 1e-12);
 }
 
 // The configuration of the online-blend tests: the network's own 0.4 s step.
@@ -233,8 +295,10 @@ double blend_after(LearnedPredictor& p, int steps, double dt, double v0, double 
 // Without evidence the blend is 1: the forecast is the network's, exactly as without it.
 TEST(LearnedPredictor, OnlineBlendStartsFromTheNetwork) {
   LearnedPredictorConfig c;
+  EXPECT_TRUE(c.online_blend);  // on by default
   c.horizon = 12;
   c.dt_s = 0.4;
+  c.online_blend = false;
   LearnedPredictor plain(c, kWeights);
   c.online_blend = true;
   LearnedPredictor online(c, kWeights);

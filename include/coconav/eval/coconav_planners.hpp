@@ -116,8 +116,9 @@ struct CoCoNavEvalConfig {
       "data/predictors/learned_mlp.txt";
 #endif
   /// EvalPredictorKind::kLearned: LearnedPredictorConfig::online_blend (docs/prediction.md,
-  /// "Online blend"); the blend starts afresh with every episode's pipeline.
-  bool learned_online_blend = false;
+  /// "Online blend"; on by default, as in LearnedPredictorConfig); the blend starts afresh with
+  /// every episode's pipeline.
+  bool learned_online_blend = true;
 
   /// @throws ConfigError naming the first invalid field.
   void validate() const {
@@ -429,7 +430,7 @@ class EvalPredictor {
   /// @throws ConfigError when a predictor's configuration or the weight file is invalid.
   EvalPredictor(const ConstantVelocityConfig& config, EvalPredictorKind kind, double dt_s,
                 int max_pedestrians, const std::string& weights_path,
-                bool crowd_reacts_to_robot = false, bool online_blend = false)
+                bool crowd_reacts_to_robot = false, bool online_blend = true)
       : cv_(config), kind_(kind), horizon_{config.horizon} {
     if (kind == EvalPredictorKind::kSocialForce) {
       SocialForceConfig c;

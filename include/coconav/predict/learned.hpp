@@ -37,8 +37,10 @@ struct LearnedPredictorConfig {
   /// observed since (causal: a forecast issued at step k - l for tau = l is scored at step k,
   /// for tracks observed throughout, from a full network input). Ties, and no evidence yet,
   /// give the larger s. Where the network does not help, s falls towards 0 and the forecast
-  /// towards constant velocity. false (default): s = 1, the network as trained.
-  bool online_blend = false;
+  /// towards constant velocity. true (default): on a scene unlike its training scenes the
+  /// predictor is not worse than constant velocity by more than the cost of finding out.
+  /// false: s = 1, the network as trained.
+  bool online_blend = true;
   /// Factor on the accumulated errors per call, in (0, 1]: 0.999 (default) forgets with a
   /// time constant of 1000 calls (400 s at 0.4 s, 200 s at 0.2 s), so that s follows a robot
   /// into another environment; 1: every scored forecast counts the same.
@@ -63,6 +65,11 @@ struct LearnedWeights {
   double step_s = 0.0;         ///< the network's grid, s (0.4 for ETH/UCY)
   double feature_scale = 1.0;  ///< displacements (m) are multiplied by this on input
   double min_heading_m = 0.0;  ///< newest displacement below this: no canonical rotation
+  /// > 0: speed normalisation. The input displacements are divided by
+  /// sc = max(|d_1|, speed_norm_m) (instead of multiplied by feature_scale) and the residuals
+  /// multiplied by sc, so the network sees the shape of a track, not its speed. 0 (a file
+  /// without the key): no normalisation. Metres per network step (0.1 shipped: 0.25 m/s).
+  double speed_norm_m = 0.0;
   enum class Activation { kLinear, kRelu, kTanh };
   struct Layer {
     Eigen::MatrixXd weight;  ///< out x in
@@ -78,6 +85,7 @@ namespace detail {
 ///   coconav-learned-predictor 1
 ///   # comment lines (anywhere)
 ///   obs_steps O / pred_steps P / step_s S / feature_scale F / min_heading_m M
+///   [speed_norm_m V]  (optional; absent means 0)
 ///   layers N, then N times: `layer IN OUT ACT` (ACT relu, tanh or linear), OUT rows of IN
 ///   weights, one row of OUT biases
 ///   end
@@ -140,7 +148,13 @@ inline LearnedWeights parse_learned_weights(std::istream& in, const std::string&
   key("min_heading_m");
   w.min_heading_m = number("min_heading_m");
   if (w.min_heading_m < 0.0) fail("min_heading_m must be non-negative");
-  key("layers");
+  std::string next = word("'layers'");
+  if (next == "speed_norm_m") {
+    w.speed_norm_m = number("speed_norm_m");
+    if (w.speed_norm_m < 0.0) fail("speed_norm_m must be non-negative");
+    next = word("'layers'");
+  }
+  if (next != "layers") fail("expected 'layers', got '" + next + "'");
   const int count = integer("layers", 1, 64);
   int expected_in = 3 * (w.obs_steps - 1);
   for (int l = 0; l < count; ++l) {
@@ -206,8 +220,10 @@ inline LearnedWeights load_learned_weights(const std::string& path) {
 ///    1.4 s, enough for O = 3).
 /// 2. Features: displacements d_k = p_{-k+1} - p_{-k}, k = 1..O-1, the missing ones
 ///    (k >= n) repeating the oldest available; rotation R that maps d_1 onto +x (identity when
-///    |d_1| < min_heading_m); input [R d_1 .. R d_{O-1}] * feature_scale, then O-1 mask bits.
-/// 3. Output: residuals r_t over constant velocity, p_t = p_0 + t d_1 + R^T r_t, t = 1..P.
+///    |d_1| < min_heading_m); input [R d_1 .. R d_{O-1}] * feature_scale, then O-1 mask bits
+///    (with speed_norm_m > 0: [R d_1 .. R d_{O-1}] / sc, sc = max(|d_1|, speed_norm_m)).
+/// 3. Output: residuals r_t over constant velocity, p_t = p_0 + t d_1 + sc R^T r_t, t = 1..P
+///    (sc = 1 without speed normalisation).
 ///    n == 1 (no velocity known): the pedestrian stands still (no network call).
 /// 4. The forecast at tau dt is interpolated linearly in time between p_t (p_0 = y_0);
 ///    beyond P step_s it is extrapolated with the last predicted step p_P - p_{P-1}.
@@ -239,6 +255,7 @@ class LearnedPredictor {
     points_.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(O), Vec2::Zero());
     valid_.assign(static_cast<std::size_t>(n), 0);
     rot_.assign(static_cast<std::size_t>(n), Eigen::Matrix2d::Identity());
+    out_scale_.assign(static_cast<std::size_t>(n), 1.0);
     path_.assign(static_cast<std::size_t>(P) + 1, Vec2::Zero());
     cv_path_.assign(static_cast<std::size_t>(P) + 1, Vec2::Zero());
     if (config_.online_blend) {
@@ -356,6 +373,7 @@ class LearnedPredictor {
     if (n < 2) {
       x.setZero();
       rot_[us(i)].setIdentity();
+      out_scale_[us(i)] = 1.0;
       return;
     }
     const Vec2 d1 = point(i, 0) - point(i, 1);
@@ -368,7 +386,10 @@ class LearnedPredictor {
     } else {
       R.setIdentity();
     }
-    const double scale = weights_.feature_scale;
+    const double sn = weights_.speed_norm_m;
+    const double sc = sn > 0.0 ? (norm > sn ? norm : sn) : 1.0;
+    out_scale_[us(i)] = sc;
+    const double scale = sn > 0.0 ? 1.0 / sc : weights_.feature_scale;
     for (int k = 1; k < O; ++k) {
       const int kk = k < n ? k : n - 1;  // missing displacements repeat the oldest one
       const Vec2 d = R * (point(i, kk - 1) - point(i, kk));
@@ -394,8 +415,11 @@ class LearnedPredictor {
     } else {
       const Vec2 d1 = p0 - point(i, 1);
       const Eigen::Matrix2d& R = rot_[us(i)];
-      for (int t = 1; t <= P; ++t)
-        path_[us(t)] = p0 + t * d1 + R.transpose() * Vec2(r(2 * (t - 1)), r(2 * (t - 1) + 1));
+      const double sc = out_scale_[us(i)];
+      for (int t = 1; t <= P; ++t) {
+        path_[us(t)] =
+            p0 + t * d1 + sc * (R.transpose() * Vec2(r(2 * (t - 1)), r(2 * (t - 1) + 1)));
+      }
       if (split)
         for (int t = 1; t <= P; ++t) cv_path_[us(t)] = p0 + t * d1;
     }
@@ -489,6 +513,7 @@ class LearnedPredictor {
   std::vector<Vec2> points_;          ///< resampled history, max_pedestrians x O, newest first
   std::vector<int> valid_;            ///< resampled points per track
   std::vector<Eigen::Matrix2d> rot_;  ///< canonical rotation per track
+  std::vector<double> out_scale_;     ///< residual scale per track (speed normalisation; else 1)
   std::vector<Vec2> path_;            ///< scratch: p_0..p_P of one track
   std::vector<Vec2> cv_path_;         ///< scratch: its constant-velocity part (online blend)
   // Online blend (LearnedPredictorConfig::online_blend): H + 1 slots of issued forecasts.
