@@ -43,6 +43,7 @@ levers=(
   "no per-pedestrian scales (every scale 1)|coconav|acceleration_scale_s2pm=0|"
   "pedestrian certificate H_c = 2|coconav|certifier.pedestrian_horizon=2|"
   "brake when nothing is certified|coconav|filter.fallback=0|"
+  "plain least-violating fallback (walls not first)|coconav|filter.static_obstacles_first=0|"
   "one restart of the MPC|coconav|nominal_restarts=1|"
   "MPC radius cap 1 m (default 5 m)|coconav|mpc.q_cap_m=1|"
   "MPC radius growth cap 0.25 m/s|coconav|mpc.q_cap_rate_mps=0.25|"

@@ -120,6 +120,9 @@ inline SafetyFilterConfig composition_filter_defaults() noexcept {
   // only until standstill is walked into by pedestrians who do not see the robot.
   f.continuation_hold_steps = 12;
   f.fallback = FallbackRule::kLeastViolating;
+  // Walls first: a contact with a known wall is certain, so the least-violating fallback does
+  // not trade it for pedestrian margin (docs/results.md, "Walls first in the corridor").
+  f.static_obstacles_first = true;
   return f;
 }
 
@@ -143,9 +146,10 @@ enum class CalibrationFeedback {
 /// The defaults are the `coconav` composition (docs/guarantees.md, docs/results.md): max joint
 /// score, feedback against q^eff, CPI with the scale-relative integrator gain, pedestrians
 /// certified over H_c = 3 steps with the braking continuation (preferred, held to the horizon),
-/// evasive contingencies ranked with goal progress, the least-violating fallback, obstacle
-/// recovery in the certifier, an MPC margin target of d_safe + 0.5 m with a 1 s closing-speed
-/// margin, route guidance of the MPC's reference, and no restart of the relaxed planner.
+/// evasive contingencies ranked with goal progress, the least-violating fallback with static
+/// obstacles first, obstacle recovery in the certifier, an MPC margin target of d_safe + 0.5 m
+/// with a 1 s closing-speed margin, route guidance of the MPC's reference, and no restart of
+/// the relaxed planner.
 /// `paper_planner_config()` returns the paper's Algorithm 1 (`coconav-paper`).
 struct PlannerConfig {
   int horizon = 12;          ///< H, planning/forecast/calibration steps

@@ -71,6 +71,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(c.filter.continuation_hold_steps, 12);
   EXPECT_TRUE(c.certifier.obstacle_recovery);
   EXPECT_EQ(c.filter.fallback, FallbackRule::kLeastViolating);
+  EXPECT_TRUE(c.filter.static_obstacles_first);  // walls first in the fallback
   EXPECT_TRUE(c.contingency.include_evasive);
   EXPECT_EQ(c.contingency.w_progress, 1.0);  // goal progress in the library's ranking
   EXPECT_EQ(c.nominal_restarts, 0);
@@ -96,6 +97,7 @@ TEST(Presets, DefaultsAreTheCompositionAndThePaperPresetIsAlgorithm1) {
   EXPECT_EQ(p.filter.continuation_rule, ContinuationRule::kRequired);
   EXPECT_FALSE(p.certifier.obstacle_recovery);
   EXPECT_EQ(p.filter.fallback, FallbackRule::kBrake);
+  EXPECT_FALSE(p.filter.static_obstacles_first);
   EXPECT_FALSE(p.contingency.include_evasive);
   EXPECT_EQ(p.contingency.w_progress, 0.0);  // the paper's J_sec
   EXPECT_EQ(p.nominal_restarts, 0);

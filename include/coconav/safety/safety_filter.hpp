@@ -84,8 +84,8 @@ struct SafetyFilterConfig {
   /// margin decides within each group (the brake still wins ties). A wall or a disc is known
   /// exactly and a contact with it is certain, while a pedestrian's calibrated set is where a
   /// walker may be; the plain rule trades the two metre for metre and, in a walled corridor,
-  /// drives the robot into the wall (docs/results.md, "Side walls"). false (default): the plain
-  /// rule.
+  /// drives the robot into the wall (docs/results.md, "Side walls"). false (default here): the
+  /// plain rule; true in PlannerConfig's defaults (the `coconav` composition).
   bool static_obstacles_first = false;
 };
 
