@@ -118,7 +118,7 @@ struct CoCoNavEvalConfig {
   /// EvalPredictorKind::kLearned: LearnedPredictorConfig::online_blend (docs/prediction.md,
   /// "Online blend"; on by default, as in LearnedPredictorConfig); the blend starts afresh with
   /// every episode's pipeline.
-  bool learned_online_blend = true;
+  bool learned_online_blend = LearnedPredictorConfig{}.online_blend;
 
   /// @throws ConfigError naming the first invalid field.
   void validate() const {
@@ -430,7 +430,8 @@ class EvalPredictor {
   /// @throws ConfigError when a predictor's configuration or the weight file is invalid.
   EvalPredictor(const ConstantVelocityConfig& config, EvalPredictorKind kind, double dt_s,
                 int max_pedestrians, const std::string& weights_path,
-                bool crowd_reacts_to_robot = false, bool online_blend = true)
+                bool crowd_reacts_to_robot = false,
+                bool online_blend = LearnedPredictorConfig{}.online_blend)
       : cv_(config), kind_(kind), horizon_{config.horizon} {
     if (kind == EvalPredictorKind::kSocialForce) {
       SocialForceConfig c;
