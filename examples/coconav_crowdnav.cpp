@@ -32,6 +32,8 @@ const char* kUsage =
     "  --method LIST     comma separated method names or all (default all)\n"
     "  --shift           mid-episode crowd distribution shift (t = 10 s)\n"
     "  --robot-aware     pedestrians react to the robot (default: robot-blind)\n"
+    "  --crowd MODEL     how the pedestrians move: social-force (default; Helbing & Molnar)\n"
+    "                    or orca (optimal reciprocal collision avoidance, as in CrowdNav)\n"
     "  --exit-clearance M  flows: a pedestrian leaving the area within M metres of the robot\n"
     "                    walks on and respawns only once M metres away (default 0: respawn\n"
     "                    on crossing the exit line)\n"
@@ -145,6 +147,7 @@ int main(int argc, char** argv) {
   double exit_clearance = 0.0;
   double spawn_clearance = 1.0;
   bool side_walls = false;
+  coconav::eval::CrowdModel crowd_model = coconav::eval::CrowdModel::kSocialForce;
   std::string json_path, csv_path, figures_dir;
   std::string method_arg = "all";
   std::vector<ev::PlannerOverride> overrides;
@@ -198,6 +201,15 @@ int main(int argc, char** argv) {
       spawn_clearance = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !std::isfinite(spawn_clearance) || spawn_clearance <= 0.0)
         usage_error("--spawn-clearance must be a finite number > 0, got '" + v + "'");
+    } else if (arg == "--crowd") {
+      const std::string v = value();
+      if (v == "social-force") {
+        crowd_model = coconav::eval::CrowdModel::kSocialForce;
+      } else if (v == "orca") {
+        crowd_model = coconav::eval::CrowdModel::kOrca;
+      } else {
+        usage_error("--crowd must be social-force or orca, got '" + v + "'");
+      }
     } else if (arg == "--side-walls") {
       side_walls = true;
     } else if (arg == "--continuous") {
@@ -264,6 +276,7 @@ int main(int argc, char** argv) {
       batch.scenario.exit_clearance_m = exit_clearance;
       batch.scenario.spawn_robot_clearance_m = spawn_clearance;
       batch.scenario.side_walls = side_walls;
+      batch.scenario.crowd_model = crowd_model;
       batch.episode.time_limit_s = time_limit;
       batch.episode.record_trace = !figures_dir.empty();
       batch.episode.record_predictions = !figures_dir.empty();
@@ -309,7 +322,8 @@ int main(int argc, char** argv) {
           << ",\"continuous\":" << (continuous ? "true" : "false")
           << ",\"exit_clearance_m\":" << ev::json_number(exit_clearance)
           << ",\"spawn_clearance_m\":" << ev::json_number(spawn_clearance)
-          << ",\"side_walls\":" << (side_walls ? "true" : "false")
+          << ",\"side_walls\":" << (side_walls ? "true" : "false") << ",\"crowd\":\""
+          << coconav::eval::to_string(crowd_model) << "\""
           << ",\"time_limit_s\":" << ev::json_number(time_limit)
           << ",\"planning_dt_s\":" << ev::json_number(batch.episode.planning_dt_s)
           << ",\"substeps\":" << batch.episode.substeps << ",\"shard\":\"" << shard_i << "/"

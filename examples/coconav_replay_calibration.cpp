@@ -9,7 +9,12 @@
 ///
 ///   coconav_replay_calibration SCENE_FILE [--method {cpi,pcontrol,aci}] [--alpha A]
 ///       [--score {stacked,max}] [--json FILE] [--frame-step N]
-///       [--lr X] [--csat X] [--ki X] [--window N] [--predictor NAME] [--weights FILE]
+///       [--lr X] [--csat X] [--ki X] [--window N] [--composition] [--new-track-scale S]
+///       [--predictor NAME]
+///       [--weights FILE]
+///
+/// --new-track-scale S scales the set of a track observed once (PlannerConfig::new_track_scale);
+/// the last column, score_quantile, is the hindsight (1 - alpha) quantile of the matured scores.
 ///
 /// See docs/eth_ucy_calibration.md for the measured tables.
 
@@ -30,7 +35,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: coconav_replay_calibration SCENE_FILE [--method {cpi,pcontrol,aci}] [--alpha A] "
     "[--score {stacked,max}] [--json FILE] [--frame-step N] [--lr X] [--csat X] [--ki X] "
-    "[--window N] [--predictor {cv,social-force,helbing-molnar,learned,learned-network}] "
+    "[--window N] [--composition] [--new-track-scale S] [--predictor "
+    "{cv,social-force,helbing-molnar,learned,learned-network}] "
     "[--weights "
     "FILE]";
 
@@ -79,6 +85,8 @@ int main(int argc, char** argv) {
   std::string predictor_name, weights = coconav::cli::default_learned_weights();
   double alpha = 0.1, frame_step = 0.0;
   double lr = std::nan(""), csat = std::nan(""), ki = std::nan(""), window = std::nan("");
+  double new_track_scale = 1.0;
+  bool composition = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -105,6 +113,12 @@ int main(int argc, char** argv) {
       csat = to_double(a, value());
     } else if (a == "--ki") {
       ki = to_double(a, value());
+    } else if (a == "--composition") {
+      composition = true;
+    } else if (a == "--new-track-scale") {
+      new_track_scale = to_double(a, value());
+      if (!(std::isfinite(new_track_scale) && new_track_scale >= 1.0))
+        fail("--new-track-scale must be finite and >= 1");
     } else if (a == "--window") {
       window = to_double(a, value());
       if (window < 1 || window != std::floor(window)) fail("--window must be an integer >= 1");
@@ -128,6 +142,7 @@ int main(int argc, char** argv) {
   if (scene_path.empty()) fail(std::string("missing SCENE_FILE (") + kUsage + ")");
 
   coconav::eval::ReplayConfig config;
+  config.new_track_scale = new_track_scale;
   if (score == "stacked") {
     config.score = coconav::JointScore::kStacked;
   } else if (score == "max") {
@@ -136,6 +151,13 @@ int main(int argc, char** argv) {
     fail("--score must be stacked or max, got '" + score + "'");
   }
   coconav::CalibratorConfig& cal = config.calibrator;
+  if (composition) {
+    // The `coconav` composition's calibration: its CPI (scale-relative integrator gain) and
+    // feedback against q^eff; the options below still override single parameters.
+    if (method != "cpi") fail("--composition calibrates with --method cpi");
+    cal = coconav::detail::composition_calibrator_defaults();
+    config.feedback_against_q_eff = true;
+  }
   if (method == "cpi") {
     cal.method = CalibratorMethod::kCpi;
     cal.cpi.alpha = alpha;
@@ -193,11 +215,11 @@ int main(int argc, char** argv) {
       scene_path.c_str(), static_cast<long long>(scene.rows), scene.frame_step,
       static_cast<long long>(r.steps), method.c_str(), alpha, score.c_str(),
       predictor_label.c_str());
-  std::printf("%4s %9s %11s %13s %12s %7s\n", "tau", "coverage", "mean_q_eff", "median_q_eff",
-              "inf_fraction", "n");
+  std::printf("%4s %9s %11s %13s %12s %7s %14s\n", "tau", "coverage", "mean_q_eff", "median_q_eff",
+              "inf_fraction", "n", "score_quantile");
   for (const auto& h : r.horizons)
-    std::printf("%4d %9.4f %11.4f %13.4f %12.4f %7lld\n", h.tau, h.coverage, h.mean_q_eff,
-                h.median_q_eff, h.inf_fraction, static_cast<long long>(h.n));
+    std::printf("%4d %9.4f %11.4f %13.4f %12.4f %7lld %14.4f\n", h.tau, h.coverage, h.mean_q_eff,
+                h.median_q_eff, h.inf_fraction, static_cast<long long>(h.n), h.score_quantile);
 
   if (!json_path.empty()) {
     std::ofstream out(json_path);
@@ -210,7 +232,8 @@ int main(int argc, char** argv) {
       out << (i ? "," : "") << "{\"tau\":" << h.tau << ",\"coverage\":" << json_number(h.coverage)
           << ",\"mean_q_eff\":" << json_number(h.mean_q_eff)
           << ",\"median_q_eff\":" << json_number(h.median_q_eff)
-          << ",\"inf_fraction\":" << json_number(h.inf_fraction) << ",\"n\":" << h.n << "}";
+          << ",\"inf_fraction\":" << json_number(h.inf_fraction) << ",\"n\":" << h.n
+          << ",\"score_quantile\":" << json_number(h.score_quantile) << "}";
     }
     out << "]}\n";
   }

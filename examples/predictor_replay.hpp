@@ -40,6 +40,7 @@ inline eval::ReplayResult replay_with_predictor(const eval::EthUcyScene& scene,
   result.horizons.resize(H);
   std::vector<std::vector<double>> finite_q(H);
   std::vector<std::int64_t> inf_q(H, 0);
+  std::vector<std::vector<double>> scores(H);
   const std::vector<PedestrianObservation> empty;
   const Vec2 robot = Vec2::Zero();  // no robot: relevance radius is infinite
 
@@ -57,11 +58,15 @@ inline eval::ReplayResult replay_with_predictor(const eval::EthUcyScene& scene,
       if (!h.available) continue;
       eval::HorizonSummary& sum = result.horizons[static_cast<std::size_t>(tau - 1)];
       ++sum.n;
-      if (h.score <= h.issued_q_raw) ++sum.covered;
-      calibrator.update(tau, h.score, h.issued_q_raw);
+      const double issued =
+          config.feedback_against_q_eff && h.issued_q_raw < 0.0 ? 0.0 : h.issued_q_raw;
+      if (h.score <= issued) ++sum.covered;
+      if (std::isfinite(h.score)) scores[static_cast<std::size_t>(tau - 1)].push_back(h.score);
+      calibrator.update(tau, h.score, issued);
     }
     forecast.clear();
     predictor.predict(tracks, forecast);
+    eval::detail::scale_new_tracks(tracks, forecast, config.new_track_scale);
     if (!forecast.empty()) {
       for (std::size_t i = 0; i < H; ++i) {
         const double q = calibrator.q_eff(static_cast<int>(i) + 1);
@@ -76,23 +81,8 @@ inline eval::ReplayResult replay_with_predictor(const eval::EthUcyScene& scene,
     ++result.steps;
   }
 
-  for (std::size_t i = 0; i < H; ++i) {
-    eval::HorizonSummary& s = result.horizons[i];
-    s.tau = static_cast<int>(i) + 1;
-    if (s.n > 0) s.coverage = static_cast<double>(s.covered) / static_cast<double>(s.n);
-    std::vector<double>& q = finite_q[i];
-    s.q_steps = static_cast<std::int64_t>(q.size()) + inf_q[i];
-    if (s.q_steps > 0)
-      s.inf_fraction = static_cast<double>(inf_q[i]) / static_cast<double>(s.q_steps);
-    if (!q.empty()) {
-      double total = 0.0;
-      for (double v : q) total += v;
-      s.mean_q_eff = total / static_cast<double>(q.size());
-      std::sort(q.begin(), q.end());
-      const std::size_t m = q.size() / 2;
-      s.median_q_eff = q.size() % 2 == 1 ? q[m] : 0.5 * (q[m - 1] + q[m]);
-    }
-  }
+  eval::detail::finish_replay_summaries(result.horizons, finite_q, inf_q, scores,
+                                        config.calibrator.alpha());
   return result;
 }
 

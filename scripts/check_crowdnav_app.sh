@@ -61,6 +61,7 @@ case "$mode" in
     }
     expect_option_error --exit-clearance -1 far
     expect_option_error --spawn-clearance 0 -2 near
+    expect_option_error --crowd orcas SocialForce ""
     # The whole text first: grep -q on a pipe may exit before the app has written it all, and
     # the app's SIGPIPE then fails the pipeline (pipefail).
     "$app" --help > "$tmp/help"
@@ -103,6 +104,18 @@ case "$mode" in
       echo "ok   JSON config records the override"
     else
       echo "FAIL JSON config lacks the override"; fail=1
+    fi
+    # --crowd orca changes the crowd (and so the outcome) and is recorded in the config.
+    "$app" "${common[@]}" --crowd orca --csv "$tmp/o.csv" --json "$tmp/o.json" > /dev/null
+    if [ "$(strip "$tmp/a.csv")" = "$(strip "$tmp/o.csv")" ]; then
+      echo "FAIL --crowd orca did not change the outcome"; fail=1
+    else
+      echo "ok   --crowd orca changes the outcome"
+    fi
+    if grep -q '"crowd":"orca"' "$tmp/o.json" && grep -q '"crowd":"social-force"' "$tmp/c.json"; then
+      echo "ok   JSON config records the crowd model"
+    else
+      echo "FAIL JSON config lacks the crowd model"; fail=1
     fi
     ;;
   *) echo "unknown mode $mode" >&2; exit 1 ;;

@@ -95,15 +95,6 @@ inline SoftMpcConfig composition_mpc_defaults() noexcept {
   m.closing_margin_s = 1.0;
   return m;
 }
-/// CalibratorConfig of the `coconav` composition: CPI with the integrator gain relative to the
-/// recent score range (CpiConfig::proportional_k_i, k_i = 1), so that small scores do not meet
-/// an integrator of metres (docs/guarantees.md, "A scale-relative integrator gain").
-inline CalibratorConfig composition_calibrator_defaults() noexcept {
-  CalibratorConfig c;
-  c.cpi.proportional_k_i = true;
-  c.cpi.k_i = 1.0;
-  return c;
-}
 /// RouteGuidanceConfig of the `coconav` composition: the guidance on, with its own defaults
 /// (docs/guidance.md, docs/results.md "Route guidance").
 inline RouteGuidanceConfig composition_guidance_defaults() noexcept {

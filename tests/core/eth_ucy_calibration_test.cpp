@@ -51,6 +51,61 @@ TEST_P(EthUcyCalibration, CpiCoverageWithinTwoPointsOfTarget) {
   }
 }
 
+/// One walker at 0.5 m per step along x, listed at steps 0..steps-1: constant velocity is exact
+/// from its second observation on, and its first forecast (one observation: standing still)
+/// misses by 0.5 tau m at horizon tau.
+EthUcyScene straight_walker(int steps) {
+  EthUcyScene scene;
+  scene.frame_step = 1.0;
+  for (int k = 0; k < steps; ++k) {
+    EthUcyFrame f;
+    f.step = k;
+    f.frame_id = k;
+    f.pedestrians.push_back(PedestrianObservation{7, Vec2(0.5 * k, 0.0), 0.25});
+    scene.frames.push_back(f);
+  }
+  return scene;
+}
+
+TEST(EthUcyReplay, ScoreQuantileIsTheHindsightQuantileOfTheScores) {
+  // alpha = 0.01 and fewer than 100 scores: the quantile is the largest score, the standstill
+  // forecast of the walker's first step.
+  ReplayConfig c = cpi_replay_config(JointScore::kMax);
+  c.calibrator.cpi.alpha = 0.01;
+  const ReplayResult r = replay_calibration(straight_walker(40), c);
+  ASSERT_EQ(r.horizons.size(), 12u);
+  for (const HorizonSummary& h : r.horizons) {
+    EXPECT_EQ(h.n, 40 - h.tau) << "tau " << h.tau;
+    EXPECT_NEAR(h.score_quantile, 0.5 * h.tau, 1e-9) << "tau " << h.tau;
+  }
+  // alpha = 0.1: 90% of the scores are exactly 0.
+  const ReplayResult r10 =
+      replay_calibration(straight_walker(40), cpi_replay_config(JointScore::kMax));
+  for (const HorizonSummary& h : r10.horizons) EXPECT_EQ(h.score_quantile, 0.0) << h.tau;
+}
+
+TEST(EthUcyReplay, NewTrackScaleDividesTheFirstForecastsScore) {
+  ReplayConfig c = cpi_replay_config(JointScore::kMax);
+  c.calibrator.cpi.alpha = 0.01;
+  c.new_track_scale = 4.0;
+  const ReplayResult r = replay_calibration(straight_walker(40), c);
+  for (const HorizonSummary& h : r.horizons)
+    EXPECT_NEAR(h.score_quantile, 0.125 * h.tau, 1e-9) << "tau " << h.tau;
+}
+
+TEST(EthUcyReplay, FeedbackAgainstQEffKeepsExactForecastsFromPumpingTheRadius) {
+  // Scores of exactly 0 after the first step: once q_raw < 0, the paper's rule counts every 0
+  // as a miss and the integrator drives q_eff up; against q_eff = max(0, q_raw) they are
+  // covered.
+  ReplayConfig paper = cpi_replay_config(JointScore::kMax);
+  ReplayConfig eff = paper;
+  eff.feedback_against_q_eff = true;
+  const ReplayResult rp = replay_calibration(straight_walker(200), paper);
+  const ReplayResult re = replay_calibration(straight_walker(200), eff);
+  EXPECT_LT(re.horizons[0].mean_q_eff, rp.horizons[0].mean_q_eff);
+  EXPECT_GT(re.horizons[0].coverage, rp.horizons[0].coverage);
+}
+
 // Named after the scene (".../eth" rather than ".../0").
 std::string scene_name(const ::testing::TestParamInfo<const char*>& param_info) {
   return std::string(param_info.param);

@@ -37,6 +37,19 @@ struct CalibratorConfig {
   QuantileTrackerConfig quantile_tracker;
   AciConfig aci;
 
+  /// The target miscoverage of the selected method.
+  double alpha() const noexcept {
+    switch (method) {
+      case CalibratorMethod::kQuantileTracker:
+        return quantile_tracker.alpha;
+      case CalibratorMethod::kAci:
+        return aci.alpha;
+      case CalibratorMethod::kCpi:
+        break;
+    }
+    return cpi.alpha;
+  }
+
   /// @throws ConfigError naming the first offending field of the selected method.
   void validate() const {
     switch (method) {
@@ -53,6 +66,20 @@ struct CalibratorConfig {
     throw ConfigError("CalibratorConfig::method", "unknown method");
   }
 };
+
+namespace detail {
+
+/// CalibratorConfig of the `coconav` composition: CPI with the integrator gain relative to the
+/// recent score range (CpiConfig::proportional_k_i, k_i = 1), so that small scores do not meet
+/// an integrator of metres (docs/guarantees.md, "A scale-relative integrator gain").
+inline CalibratorConfig composition_calibrator_defaults() noexcept {
+  CalibratorConfig c;
+  c.cpi.proportional_k_i = true;
+  c.cpi.k_i = 1.0;
+  return c;
+}
+
+}  // namespace detail
 
 /// One calibration state of the selected method, with the common API of ConformalPI. Holds the
 /// method object by value (std::variant): no virtual dispatch, no allocation after construction.

@@ -23,10 +23,12 @@
 #include <cstdint>
 #include <optional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "coconav/core/error.hpp"
 #include "coconav/core/types.hpp"
+#include "coconav/eval/orca.hpp"
 
 namespace coconav::eval {
 
@@ -117,16 +119,33 @@ struct ExternalAgent {
   Vec2 velocity = Vec2::Zero();  ///< m/s
 };
 
-/// Social-force integrator over a set of pedestrians. Owns no randomness: scenario code decides
-/// spawns, goals and noise.
+/// How the pedestrians move (docs/evaluation.md, "Crowd models").
+enum class CrowdModel {
+  kSocialForce,  ///< Helbing & Molnar's social forces (the default; SocialForceConfig)
+  kOrca,         ///< optimal reciprocal collision avoidance (eval/orca.hpp; OrcaConfig)
+};
+
+inline const char* to_string(CrowdModel m) noexcept {
+  return m == CrowdModel::kOrca ? "orca" : "social-force";
+}
+
+/// The crowd integrator over a set of pedestrians: social forces (default) or ORCA. Owns no
+/// randomness: scenario code decides spawns, goals and noise. The desired direction (goal and
+/// heading offset) and the preferred speed drive both models.
 class SocialForceCrowd {
  public:
-  explicit SocialForceCrowd(const SocialForceConfig& config) : config_(config) {
+  explicit SocialForceCrowd(const SocialForceConfig& config,
+                            CrowdModel model = CrowdModel::kSocialForce,
+                            const OrcaConfig& orca = OrcaConfig{})
+      : config_(config), model_(model), orca_(orca) {
     config_.validate();
+    orca_.validate();
     cos_half_fov_ = std::cos(0.5 * config_.fov_deg * 3.14159265358979323846 / 180.0);
   }
 
   const SocialForceConfig& config() const noexcept { return config_; }
+  CrowdModel model() const noexcept { return model_; }
+  const OrcaConfig& orca() const noexcept { return orca_; }
   std::vector<Pedestrian>& pedestrians() noexcept { return peds_; }
   const std::vector<Pedestrian>& pedestrians() const noexcept { return peds_; }
 
@@ -221,6 +240,10 @@ class SocialForceCrowd {
   /// `robot` is the robot when pedestrians are robot-aware, empty when they are robot-blind.
   void step(double dt_s, const StaticObstacles& obstacles,
             const std::optional<ExternalAgent>& robot) {
+    if (model_ == CrowdModel::kOrca) {
+      step_orca(dt_s, obstacles, robot);
+      return;
+    }
     acc_.resize(peds_.size());
     for (std::size_t a = 0; a < peds_.size(); ++a) acc_[a] = acceleration(a, obstacles, robot);
     for (std::size_t a = 0; a < peds_.size(); ++a) {
@@ -235,10 +258,77 @@ class SocialForceCrowd {
   }
 
  private:
+  /// ORCA sub-step: every pedestrian's new velocity from the state at the start of the step
+  /// (synchronous, order-independent), then positions.
+  void step_orca(double dt_s, const StaticObstacles& obstacles,
+                 const std::optional<ExternalAgent>& robot) {
+    acc_.resize(peds_.size());  // holds the new velocities
+    for (std::size_t a = 0; a < peds_.size(); ++a)
+      acc_[a] = orca_velocity(a, dt_s, obstacles, robot);
+    for (std::size_t a = 0; a < peds_.size(); ++a) {
+      Pedestrian& p = peds_[a];
+      p.velocity = acc_[a].allFinite() ? acc_[a] : Vec2::Zero();
+      p.position += dt_s * p.velocity;
+    }
+  }
+
+  Vec2 orca_velocity(std::size_t a, double dt_s, const StaticObstacles& obstacles,
+                     const std::optional<ExternalAgent>& robot) {
+    const Pedestrian& pa = peds_[a];
+    const double ra = pa.radius_m + orca_.radius_margin_m;
+    planes_.clear();
+    // The nearest max_neighbors pedestrians within the neighbour distance.
+    near_.clear();
+    const double reach2 = orca_.neighbor_distance_m * orca_.neighbor_distance_m;
+    for (std::size_t b = 0; b < peds_.size(); ++b) {
+      if (b == a) continue;
+      const double d2 = (peds_[b].position - pa.position).squaredNorm();
+      if (d2 < reach2) near_.push_back({d2, b});
+    }
+    const std::size_t keep =
+        std::min(near_.size(), static_cast<std::size_t>(std::max(orca_.max_neighbors, 0)));
+    std::partial_sort(near_.begin(), near_.begin() + static_cast<std::ptrdiff_t>(keep),
+                      near_.end());
+    for (std::size_t k = 0; k < keep; ++k) {
+      const Pedestrian& pb = peds_[near_[k].second];
+      planes_.push_back(orca_half_plane(pa.position, pa.velocity, pb.position, pb.velocity,
+                                        ra + pb.radius_m + orca_.radius_margin_m,
+                                        orca_.time_horizon_s, dt_s, 0.5));
+    }
+    if (robot && (robot->position - pa.position).squaredNorm() < reach2) {
+      planes_.push_back(orca_half_plane(pa.position, pa.velocity, robot->position, robot->velocity,
+                                        ra + orca_.robot_radius_m, orca_.time_horizon_s, dt_s,
+                                        orca_.robot_responsibility));
+    }
+    // Static discs, and the nearest point of each segment, as agents that do not move.
+    for (const DiscObstacle& o : obstacles.discs) {
+      if ((o.center - pa.position).norm() - o.radius_m > orca_.neighbor_distance_m) continue;
+      planes_.push_back(orca_half_plane(pa.position, pa.velocity, o.center, Vec2::Zero(),
+                                        ra + o.radius_m, orca_.obstacle_time_horizon_s, dt_s, 1.0));
+    }
+    for (const SegmentObstacle& sgm : obstacles.segments) {
+      const Vec2 ab = sgm.b - sgm.a;
+      const double len2 = ab.squaredNorm();
+      const double t =
+          len2 > 0.0 ? std::clamp((pa.position - sgm.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      const Vec2 c = sgm.a + t * ab;
+      if ((c - pa.position).norm() > orca_.neighbor_distance_m) continue;
+      planes_.push_back(orca_half_plane(pa.position, pa.velocity, c, Vec2::Zero(), ra,
+                                        orca_.obstacle_time_horizon_s, dt_s, 1.0));
+    }
+    const Vec2 preferred = pa.preferred_speed_mps * desired_direction(pa);
+    return solver_.solve(planes_, preferred, orca_.max_speed_factor * pa.preferred_speed_mps);
+  }
+
   SocialForceConfig config_;
+  CrowdModel model_ = CrowdModel::kSocialForce;
+  OrcaConfig orca_;
   double cos_half_fov_ = 0.0;
   std::vector<Pedestrian> peds_;
   std::vector<Vec2> acc_;
+  std::vector<VelocityHalfPlane> planes_;             // ORCA scratch
+  std::vector<std::pair<double, std::size_t>> near_;  // ORCA scratch
+  OrcaVelocitySolver solver_;
 };
 
 }  // namespace coconav::eval

@@ -30,13 +30,36 @@ struct ReplayConfig {
   int max_tracks = 64;     ///< capacity of history, forecast and archive
   JointScore score = JointScore::kStacked;
   CalibratorConfig calibrator;  ///< method and parameters (alpha lives in the method's config)
+  /// Per-pedestrian scale of a track observed once, >= 1, as PlannerConfig::new_track_scale:
+  /// its forecast's scale is multiplied by this, so that the calibrators score its error / this
+  /// (docs/scoring.md, "Per-pedestrian scales"). 1 (default): every scale is the predictor's.
+  double new_track_scale = 1.0;
+  /// Feedback against the threshold used, e^eff = 1{s > max(0, q^raw)}, as
+  /// PlannerConfig::feedback = kEffectiveThreshold (the composition); false: against q^raw (the
+  /// paper). Coverage is counted with the same rule as the feedback.
+  bool feedback_against_q_eff = false;
 };
+
+namespace detail {
+
+/// Multiplies the scale of every forecast whose track has one observation by `factor`.
+inline void scale_new_tracks(const TrackHistory& tracks, Forecast& forecast, double factor) {
+  if (factor == 1.0) return;
+  for (int j = 0; j < forecast.size(); ++j) {
+    const int i = tracks.find(forecast.id(j));
+    if (i >= 0 && tracks.length(i) < 2) forecast.set_scale(j, forecast.scale(j) * factor);
+  }
+}
+
+}  // namespace detail
 
 /// Per-horizon results of one replay.
 struct HorizonSummary {
   int tau = 0;
-  std::int64_t n = 0;        ///< matured scores (steps with >= 1 consistently matched track)
-  std::int64_t covered = 0;  ///< of those, score <= q_raw issued with the forecast
+  std::int64_t n = 0;  ///< matured scores (steps with >= 1 consistently matched track)
+  /// Of those, score <= q_raw issued with the forecast (with ReplayConfig::feedback_against_q_eff:
+  /// score <= max(0, q_raw), the threshold the composition uses).
+  std::int64_t covered = 0;
   double coverage = std::numeric_limits<double>::quiet_NaN();  ///< covered / n
   /// Over the steps that issued a non-empty forecast: finite q_eff (metres) statistics and
   /// the fraction of those steps whose q_eff was +inf.
@@ -44,6 +67,12 @@ struct HorizonSummary {
   double mean_q_eff = std::numeric_limits<double>::quiet_NaN();
   double median_q_eff = std::numeric_limits<double>::quiet_NaN();
   double inf_fraction = std::numeric_limits<double>::quiet_NaN();
+  /// The empirical (1 - alpha) quantile of the n matured scores, metres: the smallest fixed
+  /// threshold that would have covered a share 1 - alpha of them in hindsight (the ceil((1 -
+  /// alpha) n)-th smallest score; NaN when n = 0). It depends on the predictor and the score
+  /// only, not on the calibrator, so it tells a predictor's radius apart from the calibrator's
+  /// dynamics around it.
+  double score_quantile = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ReplayResult {
@@ -53,6 +82,43 @@ struct ReplayResult {
   std::int64_t rejected_overflow = 0;      ///< observations beyond max_tracks
   std::int64_t rejected_duplicate = 0;
 };
+
+namespace detail {
+
+/// Fills the statistics of `horizons` from the per-horizon issued finite radii, the counts of
+/// infinite ones and the matured scores (all index tau - 1); sorts the vectors in place.
+inline void finish_replay_summaries(std::vector<HorizonSummary>& horizons,
+                                    std::vector<std::vector<double>>& finite_q,
+                                    const std::vector<std::int64_t>& inf_q,
+                                    std::vector<std::vector<double>>& scores, double alpha) {
+  for (std::size_t i = 0; i < horizons.size(); ++i) {
+    HorizonSummary& s = horizons[i];
+    s.tau = static_cast<int>(i) + 1;
+    if (s.n > 0) s.coverage = static_cast<double>(s.covered) / static_cast<double>(s.n);
+    std::vector<double>& q = finite_q[i];
+    s.q_steps = static_cast<std::int64_t>(q.size()) + inf_q[i];
+    if (s.q_steps > 0)
+      s.inf_fraction = static_cast<double>(inf_q[i]) / static_cast<double>(s.q_steps);
+    if (!q.empty()) {
+      double total = 0.0;
+      for (double v : q) total += v;
+      s.mean_q_eff = total / static_cast<double>(q.size());
+      std::sort(q.begin(), q.end());
+      const std::size_t m = q.size() / 2;
+      s.median_q_eff = q.size() % 2 == 1 ? q[m] : 0.5 * (q[m - 1] + q[m]);
+    }
+    std::vector<double>& sc = scores[i];
+    if (!sc.empty()) {
+      std::sort(sc.begin(), sc.end());
+      const double rank = std::ceil((1.0 - alpha) * static_cast<double>(sc.size()));
+      const auto r =
+          static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(sc.size())));
+      s.score_quantile = sc[r - 1];
+    }
+  }
+}
+
+}  // namespace detail
 
 /// Replays `scene` causally with the constant-velocity predictor. Steps 0..scene.last_step()
 /// are all run; unlisted steps are empty frames (tracks end, empty forecasts are issued).
@@ -78,6 +144,7 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
   result.horizons.resize(H);
   std::vector<std::vector<double>> finite_q(H);
   std::vector<std::int64_t> inf_q(H, 0);
+  std::vector<std::vector<double>> scores(H);
   const std::vector<PedestrianObservation> empty;
   const Vec2 robot = Vec2::Zero();  // no robot: relevance radius is infinite
 
@@ -95,11 +162,15 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
       if (!h.available) continue;
       HorizonSummary& sum = result.horizons[static_cast<std::size_t>(tau - 1)];
       ++sum.n;
-      if (h.score <= h.issued_q_raw) ++sum.covered;
-      calibrator.update(tau, h.score, h.issued_q_raw);
+      const double issued =
+          config.feedback_against_q_eff && h.issued_q_raw < 0.0 ? 0.0 : h.issued_q_raw;
+      if (h.score <= issued) ++sum.covered;
+      if (std::isfinite(h.score)) scores[static_cast<std::size_t>(tau - 1)].push_back(h.score);
+      calibrator.update(tau, h.score, issued);
     }
     forecast.clear();
     predictor(tracks, forecast);
+    detail::scale_new_tracks(tracks, forecast, config.new_track_scale);
     if (!forecast.empty()) {
       for (std::size_t i = 0; i < H; ++i) {
         const double q = calibrator.q_eff(static_cast<int>(i) + 1);
@@ -114,23 +185,8 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
     ++result.steps;
   }
 
-  for (std::size_t i = 0; i < H; ++i) {
-    HorizonSummary& s = result.horizons[i];
-    s.tau = static_cast<int>(i) + 1;
-    if (s.n > 0) s.coverage = static_cast<double>(s.covered) / static_cast<double>(s.n);
-    std::vector<double>& q = finite_q[i];
-    s.q_steps = static_cast<std::int64_t>(q.size()) + inf_q[i];
-    if (s.q_steps > 0)
-      s.inf_fraction = static_cast<double>(inf_q[i]) / static_cast<double>(s.q_steps);
-    if (!q.empty()) {
-      double total = 0.0;
-      for (double v : q) total += v;
-      s.mean_q_eff = total / static_cast<double>(q.size());
-      std::sort(q.begin(), q.end());
-      const std::size_t m = q.size() / 2;
-      s.median_q_eff = q.size() % 2 == 1 ? q[m] : 0.5 * (q[m - 1] + q[m]);
-    }
-  }
+  detail::finish_replay_summaries(result.horizons, finite_q, inf_q, scores,
+                                  config.calibrator.alpha());
   return result;
 }
 

@@ -124,7 +124,11 @@ struct ScenarioConfig {
   double side_wall_overhang_m = 1.0;  ///< end walls this far behind start and past goal, m
   double stuck_factor = 3.0;          ///< re-target after stuck_factor * (dist/speed) + 10 s
   bool robot_aware = false;           ///< pedestrians react to the robot (default: blind)
+  /// How the pedestrians move: social forces (default, the evaluation's tables) or ORCA
+  /// (`--crowd orca`; docs/evaluation.md, "Crowd models").
+  CrowdModel crowd_model = CrowdModel::kSocialForce;
   SocialForceConfig social_force;
+  OrcaConfig orca;
   ShiftConfig shift;
 
   void validate() const {
@@ -167,6 +171,7 @@ struct ScenarioConfig {
     coconav::detail::require(stuck_factor > 0.0, "ScenarioConfig::stuck_factor",
                              "must be positive");
     social_force.validate();
+    orca.validate();
     shift.validate();
   }
 };
@@ -177,7 +182,9 @@ struct ScenarioConfig {
 class CrowdWorld final : public World {
  public:
   CrowdWorld(const ScenarioConfig& config, std::uint64_t seed)
-      : config_(config), rng_(mix_seed(seed, 0x5C3A)), crowd_(config.social_force) {
+      : config_(config),
+        rng_(mix_seed(seed, 0x5C3A)),
+        crowd_(config.social_force, config.crowd_model, config.orca) {
     config_.validate();
     sample_geometry();
     robot_map_ = obstacles_;
