@@ -104,26 +104,30 @@ TEST(EvalCoCoNav, RegistryHasTheTableMethods) {
 // the true future positions; in a robot-blind crowd they are exact, so the matured one-step
 // scores are (numerically) zero and the effective feedback keeps q^1 at 0.
 TEST(EvalCoCoNav, OracleForecastsAreExactInRobotBlindCrowds) {
-  coconav::eval::ScenarioConfig sc;
-  sc.flow = coconav::eval::FlowKind::kIntersecting;
-  sc.num_pedestrians = 6;
-  coconav::eval::CrowdWorld world(sc, 5);
-  coconav::eval::EpisodeOptions opt;
-  opt.time_limit_s = 8.0;
-  opt.record_trace = true;
-  CoCoNavEvalPlanner oracle(variant(CoCoNavVariant::kCoCoNavOracle));
-  ASSERT_TRUE(oracle.wants_future());
-  const coconav::eval::EpisodeResult r = coconav::eval::run_world_episode(world, 5, oracle, opt);
-  ASSERT_FALSE(r.planner_error);
-  int judged = 0;
-  for (const auto& s : r.trace.steps) {
-    if (s.score.empty() || !std::isfinite(s.score[0])) continue;
-    ++judged;
-    EXPECT_LT(s.score[0], 1e-6) << "step " << s.step;
+  for (const auto model :
+       {coconav::eval::CrowdModel::kSocialForce, coconav::eval::CrowdModel::kOrca}) {
+    coconav::eval::ScenarioConfig sc;
+    sc.flow = coconav::eval::FlowKind::kIntersecting;
+    sc.num_pedestrians = 6;
+    sc.crowd_model = model;
+    coconav::eval::CrowdWorld world(sc, 5);
+    coconav::eval::EpisodeOptions opt;
+    opt.time_limit_s = 8.0;
+    opt.record_trace = true;
+    CoCoNavEvalPlanner oracle(variant(CoCoNavVariant::kCoCoNavOracle));
+    ASSERT_TRUE(oracle.wants_future());
+    const coconav::eval::EpisodeResult r = coconav::eval::run_world_episode(world, 5, oracle, opt);
+    ASSERT_FALSE(r.planner_error);
+    int judged = 0;
+    for (const auto& s : r.trace.steps) {
+      if (s.score.empty() || !std::isfinite(s.score[0])) continue;
+      ++judged;
+      EXPECT_LT(s.score[0], 1e-6) << to_string(model) << " step " << s.step;
+    }
+    EXPECT_GT(judged, 10) << to_string(model);
+    // Collision attribution is filled consistently.
+    EXPECT_EQ(r.collision_active && !r.collision, false);
   }
-  EXPECT_GT(judged, 10);
-  // Collision attribution is filled consistently.
-  EXPECT_EQ(r.collision_active && !r.collision, false);
 }
 
 // oracle_error_fraction f: the oracle's forecast is truth + f (constant velocity - truth).
