@@ -13,11 +13,7 @@ threads="${COCONAV_THREADS:-2}"
 seed="${COCONAV_SEED:-1000}"
 trials="${COCONAV_TRIALS:-10}"
 app="$build/examples/coconav_crowdnav"
-if [ ! -x "$app" ]; then
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DCOCONAV_BUILD_TESTS=OFF \
-    -DCOCONAV_BUILD_BENCHMARKS=OFF
-  cmake --build "$build" -j "$threads" --target coconav_crowdnav
-fi
+[ -x "$app" ] || { echo "build $app first (scripts/demo.sh builds it)" >&2; exit 2; }
 out=results/orca
 mkdir -p "$out"
 for scene in open walls; do
@@ -29,7 +25,7 @@ for scene in open walls; do
     name="table1_${mode}_${scene}"
     echo "== ORCA crowd: Table I, $scene scene, $mode (seed $seed, $trials trials) =="
     "$app" --scenario all --peds 4,8,12 --trials "$trials" --seed "$seed" --method all \
-      "${flags[@]}" --threads "$threads" --json "$out/$name.json" --quiet
+      "${flags[@]}" --threads "$threads" --json "$out/$name.json" --quiet > /dev/null
     /usr/bin/python3 scripts/make_table.py "$out/$name.json" --extras > "$out/$name.md"
     /usr/bin/python3 scripts/make_goal_table.py "$out/$name.json" "${aware[@]}" \
       > "$out/goals_${mode}_${scene}.md"
