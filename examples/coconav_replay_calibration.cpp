@@ -152,11 +152,10 @@ int main(int argc, char** argv) {
   }
   coconav::CalibratorConfig& cal = config.calibrator;
   if (composition) {
-    // The `coconav` composition's calibration: its CPI (scale-relative integrator gain) and
-    // feedback against q^eff; the options below still override single parameters.
+    // The `coconav` composition's calibration: its CPI (scale-relative integrator gain),
+    // feedback against q^eff and motion scales; the options below override single parameters.
     if (method != "cpi") fail("--composition calibrates with --method cpi");
-    cal = coconav::detail::composition_calibrator_defaults();
-    config.feedback_against_q_eff = true;
+    config = coconav::eval::composition_replay_config(config);
   }
   if (method == "cpi") {
     cal.method = CalibratorMethod::kCpi;

@@ -66,7 +66,7 @@ inline eval::ReplayResult replay_with_predictor(const eval::EthUcyScene& scene,
     }
     forecast.clear();
     predictor.predict(tracks, forecast);
-    eval::detail::scale_new_tracks(tracks, forecast, config.new_track_scale);
+    eval::detail::apply_motion_scales(tracks, forecast, config);
     if (!forecast.empty()) {
       for (std::size_t i = 0; i < H; ++i) {
         const double q = calibrator.q_eff(static_cast<int>(i) + 1);

@@ -93,6 +93,37 @@ TEST(EthUcyReplay, NewTrackScaleDividesTheFirstForecastsScore) {
     EXPECT_NEAR(h.score_quantile, 0.125 * h.tau, 1e-9) << "tau " << h.tau;
 }
 
+TEST(EthUcyReplay, MotionScalesFollowThePlannersRule) {
+  // Track 1 accelerates along x (x_k = 0.05 k^2 m: a = 0.1 m per step^2 = 0.625 m/s^2 at
+  // 0.4 s), track 2 appears at the last step.
+  TrackHistory tracks(TrackHistoryConfig{8, 8});
+  for (int k = 0; k < 5; ++k) {
+    std::vector<PedestrianObservation> obs = {{1, Vec2(0.05 * k * k, 0.0), 0.25}};
+    if (k == 4) obs.push_back({2, Vec2(5.0, 5.0), 0.25});
+    tracks.update(k, obs);
+  }
+  Forecast f(12, 8);
+  f.add(1, 0.25);
+  f.add(2, 0.25);
+  ReplayConfig c;
+  c.new_track_scale = 3.0;
+  c.acceleration_scale_s2pm = 1.0;
+  c.acceleration_scale_max = 2.0;
+  detail::apply_motion_scales(tracks, f, c);
+  EXPECT_NEAR(f.scale(0), 1.625, 1e-9);
+  EXPECT_EQ(f.scale(1), 3.0);
+  // The factor is capped, and off leaves every scale at 1.
+  Forecast g(12, 8);
+  g.add(1, 0.25);
+  c.acceleration_scale_s2pm = 10.0;
+  detail::apply_motion_scales(tracks, g, c);
+  EXPECT_EQ(g.scale(0), 2.0);
+  Forecast h(12, 8);
+  h.add(1, 0.25);
+  detail::apply_motion_scales(tracks, h, ReplayConfig{});
+  EXPECT_EQ(h.scale(0), 1.0);
+}
+
 TEST(EthUcyReplay, FeedbackAgainstQEffKeepsExactForecastsFromPumpingTheRadius) {
   // Scores of exactly 0 after the first step: once q_raw < 0, the paper's rule counts every 0
   // as a miss and the integrator drives q_eff up; against q_eff = max(0, q_raw) they are

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "coconav/conformal/calibration_state.hpp"
+#include "coconav/eval/eth_ucy_replay.hpp"
 #include "coconav/models/unicycle.hpp"
 #include "coconav/planner.hpp"
 
@@ -147,6 +148,24 @@ TEST(Guidance, TheCompositionTracksAWaypointAroundTheCrowdAndThePaperPresetTheGo
   PlannerConfig off;
   off.guidance.enabled = false;
   EXPECT_EQ(first_reference(off), Vec2(14.0, 0.0));
+}
+
+// coconav_replay_calibration --composition calibrates on recorded data as the composition
+// does in the closed loop.
+TEST(Presets, ReplayCompositionConfigFollowsPlannerConfig) {
+  const PlannerConfig p;
+  eval::ReplayConfig base;
+  base.new_track_scale = 3.0;
+  const eval::ReplayConfig r = eval::composition_replay_config(base);
+  EXPECT_EQ(r.calibrator.method, p.calibrator.method);
+  EXPECT_EQ(r.calibrator.cpi.proportional_k_i, p.calibrator.cpi.proportional_k_i);
+  EXPECT_EQ(r.calibrator.cpi.k_i, p.calibrator.cpi.k_i);
+  EXPECT_EQ(r.calibrator.cpi.learning_rate, p.calibrator.cpi.learning_rate);
+  EXPECT_EQ(r.calibrator.cpi.alpha, p.calibrator.cpi.alpha);
+  EXPECT_EQ(r.feedback_against_q_eff, p.feedback == CalibrationFeedback::kEffectiveThreshold);
+  EXPECT_EQ(r.acceleration_scale_s2pm, p.acceleration_scale_s2pm);
+  EXPECT_EQ(r.acceleration_scale_max, p.acceleration_scale_max);
+  EXPECT_EQ(r.new_track_scale, 3.0);  // the caller's
 }
 
 TEST(Presets, BadLeverValuesNameTheirField) {

@@ -34,20 +34,58 @@ struct ReplayConfig {
   /// its forecast's scale is multiplied by this, so that the calibrators score its error / this
   /// (docs/scoring.md, "Per-pedestrian scales"). 1 (default): every scale is the predictor's.
   double new_track_scale = 1.0;
+  /// Per-pedestrian motion scales, c in s^2/m, >= 0, as PlannerConfig::acceleration_scale_s2pm:
+  /// a track observed at least twice has its forecast's scale multiplied by min(max, 1 + c |a|),
+  /// |a| its recent acceleration on the grid of `step_s` (the mean of its last two velocity
+  /// changes, one with three positions, 0 with two). 0 (default): off.
+  double acceleration_scale_s2pm = 0.0;
+  double acceleration_scale_max = 2.0;  ///< largest motion factor, >= 1
+  double step_s = 0.4;                  ///< grid step of the scene, seconds (the benchmark's)
   /// Feedback against the threshold used, e^eff = 1{s > max(0, q^raw)}, as
   /// PlannerConfig::feedback = kEffectiveThreshold (the composition); false: against q^raw (the
   /// paper). Coverage is counted with the same rule as the feedback.
   bool feedback_against_q_eff = false;
 };
 
+/// `base` with the calibration of the `coconav` composition (PlannerConfig's defaults, tested
+/// against them): CPI with the scale-relative integrator gain, feedback against q^eff and the
+/// per-pedestrian motion scales (c = 1 s^2/m, at most 2). The score, the horizon and the
+/// new-track scale stay `base`'s.
+inline ReplayConfig composition_replay_config(ReplayConfig base) {
+  base.calibrator = coconav::detail::composition_calibrator_defaults();
+  base.feedback_against_q_eff = true;
+  base.acceleration_scale_s2pm = 1.0;
+  base.acceleration_scale_max = 2.0;
+  return base;
+}
+
 namespace detail {
 
-/// Multiplies the scale of every forecast whose track has one observation by `factor`.
-inline void scale_new_tracks(const TrackHistory& tracks, Forecast& forecast, double factor) {
-  if (factor == 1.0) return;
+/// Multiplies the scale of every forecast by its track's motion factor, as CoCoNavPlanner
+/// does: ReplayConfig::new_track_scale for a track observed once, else min(max, 1 + c |a|).
+inline void apply_motion_scales(const TrackHistory& tracks, Forecast& forecast,
+                                const ReplayConfig& config) {
+  const double c = config.acceleration_scale_s2pm;
+  if (config.new_track_scale == 1.0 && !(c > 0.0)) return;
+  const double inv_dt2 = 1.0 / (config.step_s * config.step_s);
   for (int j = 0; j < forecast.size(); ++j) {
     const int i = tracks.find(forecast.id(j));
-    if (i >= 0 && tracks.length(i) < 2) forecast.set_scale(j, forecast.scale(j) * factor);
+    if (i < 0) continue;
+    const int n = tracks.length(i);
+    double factor = 1.0;
+    if (n < 2) {
+      factor = config.new_track_scale;
+    } else if (c > 0.0 && n >= 3) {
+      const auto change = [&](int lag) {
+        return (tracks.position(i, lag) - 2.0 * tracks.position(i, lag + 1) +
+                tracks.position(i, lag + 2))
+                   .norm() *
+               inv_dt2;
+      };
+      const double a = n >= 4 ? 0.5 * (change(0) + change(1)) : change(0);
+      factor = std::min(config.acceleration_scale_max, 1.0 + c * a);
+    }
+    if (factor != 1.0) forecast.set_scale(j, forecast.scale(j) * factor);
   }
 }
 
@@ -170,7 +208,7 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
     }
     forecast.clear();
     predictor(tracks, forecast);
-    detail::scale_new_tracks(tracks, forecast, config.new_track_scale);
+    detail::apply_motion_scales(tracks, forecast, config);
     if (!forecast.empty()) {
       for (std::size_t i = 0; i < H; ++i) {
         const double q = calibrator.q_eff(static_cast<int>(i) + 1);
