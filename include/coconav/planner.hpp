@@ -793,27 +793,11 @@ class CoCoNavPlanner {
                                               : std::numeric_limits<double>::infinity();
   }
 
-  /// new_track_scale for a track observed once; else min(acceleration_scale_max,
-  /// 1 + c |a_i|) for track i (history index), 1 when c = 0.
+  /// The motion factor of track i (history index): coconav::motion_scale with this
+  /// configuration's scales at the dynamics' step.
   double motion_scale(int i) const noexcept {
-    if (history_.length(i) < 2) return config_.new_track_scale;
-    if (!(config_.acceleration_scale_s2pm > 0.0)) return 1.0;
-    return std::min(config_.acceleration_scale_max,
-                    1.0 + config_.acceleration_scale_s2pm * recent_acceleration(i));
-  }
-
-  /// |a| of track i (history index), m/s^2: the mean of its last two velocity changes (its
-  /// last four positions), one change with three positions, 0 with fewer.
-  double recent_acceleration(int i) const noexcept {
-    const int n = history_.length(i);
-    if (n < 3) return 0.0;
-    const double dt = dynamics_.dt();
-    const auto change = [&](int lag) {
-      const Vec2 a = history_.position(i, lag) - 2.0 * history_.position(i, lag + 1) +
-                     history_.position(i, lag + 2);
-      return a.norm() / (dt * dt);
-    };
-    return n >= 4 ? 0.5 * (change(0) + change(1)) : change(0);
+    return coconav::motion_scale(history_, i, dynamics_.dt(), config_.acceleration_scale_s2pm,
+                                 config_.acceleration_scale_max, config_.new_track_scale);
   }
 
   /// Runs the user's predictor on every track, catching everything, then keeps the forecasts

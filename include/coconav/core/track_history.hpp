@@ -5,6 +5,7 @@
 /// Sanitized, fixed-capacity pedestrian track histories Y_{k,j}^hist (paper Eq.
 /// "compact_history"), the input of every predictor and of the forecast archive's track matching.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -248,5 +249,29 @@ class TrackHistory {
   std::int64_t last_step_ = 0;
   bool has_step_ = false;
 };
+
+/// |a| of track i (history index) of `tracks`, m/s^2, on a grid of dt_s seconds: the mean of
+/// its last two velocity changes (its last four positions), one change with three positions, 0
+/// with fewer. The motion part of the per-pedestrian scales (docs/scoring.md).
+inline double recent_acceleration(const TrackHistory& tracks, int i, double dt_s) noexcept {
+  const int n = tracks.length(i);
+  if (n < 3) return 0.0;
+  const auto change = [&](int lag) {
+    const Vec2 a =
+        tracks.position(i, lag) - 2.0 * tracks.position(i, lag + 1) + tracks.position(i, lag + 2);
+    return a.norm() / (dt_s * dt_s);
+  };
+  return n >= 4 ? 0.5 * (change(0) + change(1)) : change(0);
+}
+
+/// Per-pedestrian motion factor of track i (docs/scoring.md, "Per-pedestrian scales"):
+/// `new_track_scale` for a track observed once; else min(max_factor, 1 + c |a_i|), 1 when
+/// c = 0 (PlannerConfig::acceleration_scale_s2pm, acceleration_scale_max, new_track_scale).
+inline double motion_scale(const TrackHistory& tracks, int i, double dt_s, double c_s2pm,
+                           double max_factor, double new_track_scale) noexcept {
+  if (tracks.length(i) < 2) return new_track_scale;
+  if (!(c_s2pm > 0.0)) return 1.0;
+  return std::min(max_factor, 1.0 + c_s2pm * recent_acceleration(tracks, i, dt_s));
+}
 
 }  // namespace coconav

@@ -62,29 +62,15 @@ inline ReplayConfig composition_replay_config(ReplayConfig base) {
 namespace detail {
 
 /// Multiplies the scale of every forecast by its track's motion factor, as CoCoNavPlanner
-/// does: ReplayConfig::new_track_scale for a track observed once, else min(max, 1 + c |a|).
+/// does (coconav::motion_scale).
 inline void apply_motion_scales(const TrackHistory& tracks, Forecast& forecast,
                                 const ReplayConfig& config) {
-  const double c = config.acceleration_scale_s2pm;
-  if (config.new_track_scale == 1.0 && !(c > 0.0)) return;
-  const double inv_dt2 = 1.0 / (config.step_s * config.step_s);
+  if (config.new_track_scale == 1.0 && !(config.acceleration_scale_s2pm > 0.0)) return;
   for (int j = 0; j < forecast.size(); ++j) {
     const int i = tracks.find(forecast.id(j));
     if (i < 0) continue;
-    const int n = tracks.length(i);
-    double factor = 1.0;
-    if (n < 2) {
-      factor = config.new_track_scale;
-    } else if (c > 0.0 && n >= 3) {
-      const auto change = [&](int lag) {
-        return (tracks.position(i, lag) - 2.0 * tracks.position(i, lag + 1) +
-                tracks.position(i, lag + 2))
-                   .norm() *
-               inv_dt2;
-      };
-      const double a = n >= 4 ? 0.5 * (change(0) + change(1)) : change(0);
-      factor = std::min(config.acceleration_scale_max, 1.0 + c * a);
-    }
+    const double factor = motion_scale(tracks, i, config.step_s, config.acceleration_scale_s2pm,
+                                       config.acceleration_scale_max, config.new_track_scale);
     if (factor != 1.0) forecast.set_scale(j, forecast.scale(j) * factor);
   }
 }
@@ -158,17 +144,16 @@ inline void finish_replay_summaries(std::vector<HorizonSummary>& horizons,
 
 }  // namespace detail
 
-/// Replays `scene` causally with the constant-velocity predictor. Steps 0..scene.last_step()
-/// are all run; unlisted steps are empty frames (tracks end, empty forecasts are issued).
-inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayConfig& config) {
+/// The causal replay loop with any predictor: `predict(tracks, forecast)` fills the forecast of
+/// the tracked pedestrians (config.horizon steps) at every step. Steps 0..scene.last_step() are
+/// all run; unlisted steps are empty frames (tracks end, empty forecasts are issued).
+template <class Predict>
+ReplayResult replay_calibration_with(const EthUcyScene& scene, const ReplayConfig& config,
+                                     Predict&& predict) {
   TrackHistoryConfig hc;
   hc.history_length = config.history_length;
   hc.max_tracks = config.max_tracks;
   TrackHistory tracks(hc);
-  ConstantVelocityConfig pc;
-  pc.history_length = config.history_length;
-  pc.horizon = config.horizon;
-  ConstantVelocityPredictor predictor(pc);
   ArchiveConfig ac;
   ac.horizon = config.horizon;
   ac.max_tracks = config.max_tracks;
@@ -207,7 +192,7 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
       calibrator.update(tau, h.score, issued);
     }
     forecast.clear();
-    predictor(tracks, forecast);
+    predict(static_cast<const TrackHistory&>(tracks), forecast);
     detail::apply_motion_scales(tracks, forecast, config);
     if (!forecast.empty()) {
       for (std::size_t i = 0; i < H; ++i) {
@@ -226,6 +211,16 @@ inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayCon
   detail::finish_replay_summaries(result.horizons, finite_q, inf_q, scores,
                                   config.calibrator.alpha());
   return result;
+}
+
+/// Replays `scene` causally with the constant-velocity predictor (L = config.history_length).
+inline ReplayResult replay_calibration(const EthUcyScene& scene, const ReplayConfig& config) {
+  ConstantVelocityConfig pc;
+  pc.history_length = config.history_length;
+  pc.horizon = config.horizon;
+  ConstantVelocityPredictor predictor(pc);
+  return replay_calibration_with(scene, config,
+                                 [&](const TrackHistory& t, Forecast& f) { predictor(t, f); });
 }
 
 }  // namespace eval
