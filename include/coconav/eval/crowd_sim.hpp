@@ -262,12 +262,12 @@ class SocialForceCrowd {
   /// (synchronous, order-independent), then positions.
   void step_orca(double dt_s, const StaticObstacles& obstacles,
                  const std::optional<ExternalAgent>& robot) {
-    acc_.resize(peds_.size());  // holds the new velocities
+    next_velocity_.resize(peds_.size());
     for (std::size_t a = 0; a < peds_.size(); ++a)
-      acc_[a] = orca_velocity(a, dt_s, obstacles, robot);
+      next_velocity_[a] = orca_velocity(a, dt_s, obstacles, robot);
     for (std::size_t a = 0; a < peds_.size(); ++a) {
       Pedestrian& p = peds_[a];
-      p.velocity = acc_[a].allFinite() ? acc_[a] : Vec2::Zero();
+      p.velocity = next_velocity_[a].allFinite() ? next_velocity_[a] : Vec2::Zero();
       p.position += dt_s * p.velocity;
     }
   }
@@ -326,6 +326,7 @@ class SocialForceCrowd {
   double cos_half_fov_ = 0.0;
   std::vector<Pedestrian> peds_;
   std::vector<Vec2> acc_;
+  std::vector<Vec2> next_velocity_;                   // ORCA scratch
   std::vector<VelocityHalfPlane> planes_;             // ORCA scratch
   std::vector<std::pair<double, std::size_t>> near_;  // ORCA scratch
   OrcaVelocitySolver solver_;
