@@ -511,7 +511,7 @@ class CoCoNavPlanner {
         certifier_(config.certifier),
         library_(dynamics, config.contingency, config.horizon),
         filter_(config.filter, config.horizon),
-        ledger_(LedgerConfig{alpha_of(config.calibrator), c_sat_of(config.calibrator)}) {
+        ledger_(LedgerConfig{config.calibrator.alpha(), c_sat_of(config.calibrator)}) {
     q_raw_.assign(static_cast<std::size_t>(config.horizon), 0.0);
     q_eff_.assign(static_cast<std::size_t>(config.horizon), 0.0);
     reset();
@@ -703,8 +703,7 @@ class CoCoNavPlanner {
     history_.reset();
     archive_.reset();
     nominal_.reset();
-    ledger_ =
-        SafetyLedger(LedgerConfig{alpha_of(config_.calibrator), c_sat_of(config_.calibrator)});
+    ledger_ = SafetyLedger(LedgerConfig{config_.calibrator.alpha(), c_sat_of(config_.calibrator)});
     forecast_.clear();
     faults_ = FaultTally{};
     u_prev_.setZero();
@@ -775,17 +774,6 @@ class CoCoNavPlanner {
     m.robot_radius_m = c.certifier.robot_radius_m;
     m.d_safe_m = c.certifier.d_safe_m;
     return m;
-  }
-  static double alpha_of(const CalibratorConfig& c) {
-    switch (c.method) {
-      case CalibratorMethod::kCpi:
-        return c.cpi.alpha;
-      case CalibratorMethod::kQuantileTracker:
-        return c.quantile_tracker.alpha;
-      case CalibratorMethod::kAci:
-        return c.aci.alpha;
-    }
-    return c.cpi.alpha;
   }
   /// Proposition 1 holds for CPI only; the other calibrators carry no finite-sample bound.
   static double c_sat_of(const CalibratorConfig& c) {
